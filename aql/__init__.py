@@ -1,0 +1,11 @@
+"""aql: a reproduction of Park, Kim & Park (2008), Accelerated Q-learning for fail state and action spaces."""
+
+from .config import Config, ConfigError
+from .experiment import ALGORITHMS, PAPER_TRACKED_PAIRS, RunRecord, generators, run, run_seeds
+from .gridworld import GridMap, GridWorldEnv, MapError, build_world, load_map, parse_map
+
+__all__ = [
+    "ALGORITHMS", "PAPER_TRACKED_PAIRS", "Config", "ConfigError", "GridMap", "GridWorldEnv",
+    "MapError", "RunRecord", "build_world", "generators", "load_map", "parse_map", "run",
+    "run_seeds",
+]

@@ -1,0 +1,131 @@
+"""From per-episode records to the paper's numbers: convergence episode, final length, reward.
+
+The paper's claims (Section IV-B) for its single run:
+Q-learning "reached the goal state after 287th episode with 35 actions",
+the accelerated algorithm "with 33 actions after 81st episode"; "total
+received reward" 975.7 and 971.3.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .config import ConfigError
+
+PAPER = {
+    "ql": {"convergence_episode": 287, "final_greedy_steps": 35, "total_reward": 975.7},
+    "aql": {"convergence_episode": 81, "final_greedy_steps": 33, "total_reward": 971.3},
+}
+CONVERGENCE_RULES = ("stable", "first_goal")
+
+
+def converged_path_q_sum(n_actions: int, gamma: float = 0.9, goal_reward: float = 100.0) -> float:
+    """Sum of converged Q along an optimal n-action path: ``sum_j r * gamma^j = r (1 - gamma^n) / (1 - gamma)``.
+
+    METHOD.md #13's hypothesis for the paper's "total received reward":
+    975.0 at n = 35, 969.1 at n = 33 with the paper's values.
+    """
+    return goal_reward * (1.0 - gamma**n_actions) / (1.0 - gamma)
+
+
+def convergence_episode(greedy_steps: np.ndarray, cap: int = 1000, rule: str = "stable") -> float:
+    """The episode (1-based) at which a run "reached the goal" (METHOD.md #12); NaN if never.
+
+    ``stable``: the first episode from which the greedy length equals its
+    final value through the last episode (NaN if the final run fails).
+    ``first_goal``: the first episode whose greedy run reaches a goal.
+    """
+    steps = np.asarray(greedy_steps)
+    if rule == "first_goal":
+        hits = np.flatnonzero(steps < cap)
+        return float(hits[0] + 1) if hits.size else float("nan")
+    if rule != "stable":
+        raise ConfigError(f"convergence rule must be one of {', '.join(CONVERGENCE_RULES)}, got {rule!r}")
+    final = steps[-1]
+    if final >= cap:
+        return float("nan")
+    differs = np.flatnonzero(steps != final)
+    return float(differs[-1] + 2) if differs.size else 1.0
+
+
+def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> pd.DataFrame:
+    """One row per (algorithm, seed): convergence episode, final greedy length and Q sums."""
+    rows = []
+    for (algorithm, seed), run in episodes.groupby(["algorithm", "seed"], sort=True):
+        run = run.sort_values("episode")
+        last = run.iloc[-1]
+        rows.append({
+            "algorithm": algorithm,
+            "seed": seed,
+            "convergence_episode": convergence_episode(run["greedy_steps"].to_numpy(), cap, rule),
+            "final_greedy_steps": int(last["greedy_steps"]),
+            "reaches_goal": bool(last["greedy_steps"] < cap),
+            "final_sum_q_normal": last["greedy_sum_q_normal"],
+            "final_sum_q_total": last["greedy_sum_q_total"],
+            "training_goals": int((run["outcome"] == "goal").sum()),
+        })
+    return pd.DataFrame(rows)
+
+
+def headline(seeds: pd.DataFrame) -> pd.DataFrame:
+    """Per algorithm: the distribution over seeds of the paper's single-run numbers."""
+    rows = []
+    for algorithm in [a for a in ("ql", "aql") if a in set(seeds["algorithm"])]:
+        s = seeds[seeds["algorithm"] == algorithm]
+        converged = s["convergence_episode"].dropna()
+        reached = s[s["reaches_goal"]]
+        q = lambda x, p: float(np.percentile(x, p)) if len(x) else float("nan")
+        rows.append({
+            "algorithm": algorithm,
+            "seeds": len(s),
+            "converged": len(converged),
+            "convergence_median": q(converged, 50),
+            "convergence_q1": q(converged, 25),
+            "convergence_q3": q(converged, 75),
+            "final_median": q(reached["final_greedy_steps"], 50),
+            "final_q1": q(reached["final_greedy_steps"], 25),
+            "final_q3": q(reached["final_greedy_steps"], 75),
+            "final_optimal_33": int((s["final_greedy_steps"] == 33).sum()),
+            "sum_q_normal_median": q(reached["final_sum_q_normal"], 50),
+            "sum_q_total_median": q(reached["final_sum_q_total"], 50),
+            "paper_convergence": PAPER[algorithm]["convergence_episode"],
+            "paper_final": PAPER[algorithm]["final_greedy_steps"],
+            "paper_reward": PAPER[algorithm]["total_reward"],
+        })
+    return pd.DataFrame(rows)
+
+
+def final_length_counts(seeds: pd.DataFrame, algorithm: str, cap: int = 1000, top: int = 6) -> str:
+    """'33: 19, 35: 35, ...' for the most common final greedy lengths ('fail' for the cap)."""
+    counts = seeds.loc[seeds["algorithm"] == algorithm, "final_greedy_steps"].value_counts()
+    counts = counts.sort_values(ascending=False, kind="stable").head(top)
+    return ", ".join(
+        f"{'fail' if length >= cap else int(length)}: {n}" for length, n in counts.items()
+    )
+
+
+def format_headline(seeds: pd.DataFrame, cap: int = 1000) -> str:
+    """The headline table as text: ours (median [IQR]) beside the paper's single run."""
+    from .experiment import ALGORITHMS
+
+    table = headline(seeds)
+    fmt = lambda x: "-" if np.isnan(x) else f"{x:.0f}"
+    lines = []
+    for _, r in table.iterrows():
+        name = ALGORITHMS[r["algorithm"]]
+        lines += [
+            f"{name} ({r['algorithm']}), {r['seeds']} seeds",
+            f"  convergence episode: median {fmt(r['convergence_median'])} "
+            f"[IQR {fmt(r['convergence_q1'])}-{fmt(r['convergence_q3'])}], "
+            f"{r['converged']}/{r['seeds']} seeds converged to a path    paper: {r['paper_convergence']}",
+            f"  final greedy length: median {fmt(r['final_median'])} "
+            f"[IQR {fmt(r['final_q1'])}-{fmt(r['final_q3'])}] over seeds reaching a goal; "
+            f"{r['final_optimal_33']} at the optimum 33    paper: {r['paper_final']}",
+            f"    most common: {final_length_counts(seeds, r['algorithm'], cap)}",
+            f"  sum of QN along the final greedy path: median "
+            f"{'-' if np.isnan(r['sum_q_normal_median']) else format(r['sum_q_normal_median'], '.1f')}"
+            f" (QT: {'-' if np.isnan(r['sum_q_total_median']) else format(r['sum_q_total_median'], '.1f')})"
+            f"    paper's 'total received reward': {r['paper_reward']}",
+        ]
+    return "\n".join(lines)

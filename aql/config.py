@@ -1,0 +1,223 @@
+"""Every parameter of a run, declared once: the paper's values and our readings of its open questions.
+
+:class:`Config` holds the hyperparameters of Section IV (defaults are the
+paper's values) and one named option per open question of METHOD.md
+(defaults are the readings stated there). Each field's metadata carries its
+help text and the METHOD.md question it answers; the command line and the
+notebooks read them from here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+
+class ConfigError(ValueError):
+    """A parameter with a wrong type or out of range; the message names it."""
+
+
+def _param(default, help, question=None, choices=None):
+    return field(default=default, metadata={"help": help, "question": question, "choices": choices})
+
+
+@dataclass(frozen=True)
+class Config:
+    """The paper's protocol and our readings of what it leaves open."""
+
+    # --- the paper's hyperparameters (Section IV) ---
+    episodes: int = _param(500, "training episodes, a greedy run after each")
+    alpha: float = _param(0.9, "learning rate alpha of eq. (1)")
+    gamma: float = _param(0.9, "discount rate gamma of eq. (1)")
+    tau_max: float = _param(200.0, "tau_max of eq. (6)")
+    tau_min: float = _param(1.0, "the floor of tau in eq. (6)")
+    c: int = _param(3, "the constant c of eq. (4)")
+    p_min: float = _param(0.1, "pmin of eq. (5), in (0, 1)")
+    p_max: float = _param(0.9, "pmax of eq. (5), in (0, 1), above pmin")
+    greedy_cap: int = _param(1000, "a greedy run is stopped and recorded at this many actions", 11)
+
+    # --- open questions (METHOD.md), defaults as stated there ---
+    fail_ends_episode: bool = _param(
+        True, "a fail state ends the episode (False: the agent stays in it and goes on)", 3
+    )
+    q_normal_on_fail: bool = _param(
+        False, "accelerated: also update QN by (1) on the move into a fail state", 4
+    )
+    q_fail_tau: str = _param(
+        "current", "tau in (2): 'current' (QF follows tau) or 'frozen' (tau at the failure)", 5,
+        ("current", "frozen"),
+    )
+    reblame: str = _param(
+        "replace", "a pair blamed again: 'replace', 'max', or 'noisy_or' = 1-(1-p_old)(1-p_new)", 6,
+        ("replace", "max", "noisy_or"),
+    )
+    p_fail_decay: float = _param(
+        1.0, "pF is multiplied by this after every episode (1 = never fades), in (0, 1]", 7
+    )
+    blamed_pairs: str = _param(
+        "l+1", "(5) over 'l+1' pairs (m-l..m, reaching pmin) or 'l' pairs (m-l+1..m)", 8,
+        ("l+1", "l"),
+    )
+    max_steps: int = _param(
+        100_000, "training steps after which an episode is truncated", 9
+    )
+    max_steps_is_failure: bool = _param(
+        False, "a truncated episode counts as a failure and is blamed by (4)-(5)", 9
+    )
+    greedy_values: str = _param(
+        "total", "greedy run follows argmax of 'total' QT (current tau) or 'normal' QN", 10,
+        ("total", "normal"),
+    )
+    greedy_ties: str = _param(
+        "lowest", "greedy ties go to the 'lowest' action number or a 'random' one", 10,
+        ("lowest", "random"),
+    )
+    greedy_on_fail: str = _param(
+        "cap", "a greedy run entering a fail state is recorded as the cap ('cap') "
+        "or restarts from S and keeps counting ('restart')", 11,
+        ("cap", "restart"),
+    )
+    first_k: int = _param(1, "the episode count k of (6) in the first episode (1 or 0)", 14)
+    q_init: float = _param(0.0, "initial QN of every pair (pF starts at 0)", 15)
+    bootstrap_valid_only: bool = _param(
+        True, "max_a' in (1) runs over the actions valid in s' (False: all four)", 16
+    )
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            expected = {"int": int, "float": float, "bool": bool, "str": str}[f.type]
+            if expected is float and isinstance(value, int) and not isinstance(value, bool):
+                object.__setattr__(self, f.name, float(value))
+                continue
+            if not isinstance(value, expected) or (expected is int and isinstance(value, bool)):
+                raise ConfigError(
+                    f"{f.name} must be {f.type}, got {value!r} ({type(value).__name__})"
+                )
+            choices = f.metadata["choices"]
+            if choices is not None and value not in choices:
+                raise ConfigError(f"{f.name} must be one of {', '.join(choices)}; got {value!r}")
+        self._check_ranges()
+
+    def _check_ranges(self):
+        def need(ok, message):
+            if not ok:
+                raise ConfigError(message)
+
+        need(self.episodes >= 1, f"episodes must be >= 1, got {self.episodes}")
+        need(0.0 < self.alpha <= 1.0, f"alpha must be in (0, 1], got {self.alpha}")
+        need(0.0 <= self.gamma <= 1.0, f"gamma must be in [0, 1], got {self.gamma}")
+        need(self.tau_min > 0.0, f"tau_min must be > 0, got {self.tau_min}")
+        need(self.tau_max >= self.tau_min,
+             f"tau_max must be >= tau_min ({self.tau_min}), got {self.tau_max}")
+        need(self.c >= 1, f"c must be >= 1, got {self.c}")
+        need(0.0 < self.p_min < 1.0, f"p_min must be in (0, 1), got {self.p_min}")
+        need(0.0 < self.p_max < 1.0, f"p_max must be in (0, 1), got {self.p_max}")
+        need(self.p_min < self.p_max,
+             f"p_min must be below p_max, got p_min={self.p_min} >= p_max={self.p_max}")
+        need(self.greedy_cap >= 1, f"greedy_cap must be >= 1, got {self.greedy_cap}")
+        need(0.0 < self.p_fail_decay <= 1.0,
+             f"p_fail_decay must be in (0, 1], got {self.p_fail_decay}")
+        need(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")
+        need(self.first_k in (0, 1), f"first_k must be 0 or 1, got {self.first_k}")
+
+    def replace(self, **changes) -> "Config":
+        unknown = sorted(set(changes) - set(self.names()))
+        if unknown:
+            raise ConfigError(
+                f"unknown parameter {', '.join(unknown)}; known: {', '.join(self.names())}"
+            )
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def names(cls) -> list[str]:
+        return [f.name for f in dataclasses.fields(cls)]
+
+    @classmethod
+    def describe(cls) -> list[tuple[str, str, object, str, int | None]]:
+        """(name, type, default, help, METHOD.md question) of every field."""
+        return [
+            (f.name, f.type, f.default, f.metadata["help"], f.metadata["question"])
+            for f in dataclasses.fields(cls)
+        ]
+
+    @classmethod
+    def parse_value(cls, name: str, text: str):
+        """Turn the text of a command-line ``NAME=VALUE`` into the field's type."""
+        types = {f.name: f.type for f in dataclasses.fields(cls)}
+        if name not in types:
+            raise ConfigError(f"unknown option {name!r}; known: {', '.join(cls.names())}")
+        kind = types[name]
+        try:
+            if kind == "bool":
+                lowered = text.strip().lower()
+                if lowered in ("true", "1", "yes"):
+                    return True
+                if lowered in ("false", "0", "no"):
+                    return False
+                raise ValueError
+            return {"int": int, "float": float, "str": str}[kind](text)
+        except ValueError:
+            raise ConfigError(f"option {name} must be {kind}, got {text!r}") from None
+
+    def settings(self, accelerated: bool) -> "Settings":
+        """The flat tuple of numbers the compiled loop reads."""
+        return Settings(
+            accelerated=bool(accelerated),
+            episodes=self.episodes,
+            alpha=self.alpha,
+            gamma=self.gamma,
+            tau_max=self.tau_max,
+            tau_min=self.tau_min,
+            first_k=self.first_k,
+            c=self.c,
+            p_min=self.p_min,
+            p_max=self.p_max,
+            q_init=self.q_init,
+            fail_ends_episode=self.fail_ends_episode,
+            q_normal_on_fail=self.q_normal_on_fail,
+            q_fail_frozen=self.q_fail_tau == "frozen",
+            reblame=("replace", "max", "noisy_or").index(self.reblame),
+            p_fail_decay=self.p_fail_decay,
+            blame_l_pairs=self.blamed_pairs == "l",
+            max_steps=self.max_steps,
+            max_steps_is_failure=self.max_steps_is_failure,
+            greedy_on_normal=self.greedy_values == "normal",
+            greedy_random_ties=self.greedy_ties == "random",
+            greedy_restart=self.greedy_on_fail == "restart",
+            greedy_cap=self.greedy_cap,
+            bootstrap_valid_only=self.bootstrap_valid_only,
+        )
+
+
+REBLAME_REPLACE, REBLAME_MAX, REBLAME_NOISY_OR = 0, 1, 2
+
+
+class Settings(NamedTuple):
+    """:class:`Config` as plain numbers and flags, for the compiled loop."""
+
+    accelerated: bool
+    episodes: int
+    alpha: float
+    gamma: float
+    tau_max: float
+    tau_min: float
+    first_k: int
+    c: int
+    p_min: float
+    p_max: float
+    q_init: float
+    fail_ends_episode: bool
+    q_normal_on_fail: bool
+    q_fail_frozen: bool
+    reblame: int
+    p_fail_decay: float
+    blame_l_pairs: bool
+    max_steps: int
+    max_steps_is_failure: bool
+    greedy_on_normal: bool
+    greedy_random_ties: bool
+    greedy_restart: bool
+    greedy_cap: int
+    bootstrap_valid_only: bool

@@ -1,0 +1,273 @@
+"""Runs of the protocol: one seed, or many seeds spread over processes.
+
+Seeds. Run ``seed`` of root seed ``root_seed`` draws from
+``SeedSequence(root_seed, spawn_key=(seed,))``, the ``seed``-th child that
+``SeedSequence(root_seed).spawn`` would give; it spawns two streams, one for
+training (eq. (3)) and one for the greedy runs' random ties. A run therefore
+depends on (root seed, seed, config, map) alone: not on which process ran
+it, nor on what ran before it. Both algorithms get the same streams for the
+same seed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .config import Config, ConfigError
+from .gridworld import (
+    GridMap,
+    action_index,
+    build_world,
+    load_map,
+    state_index,
+)
+from .learners import OUTCOMES, run_protocol
+
+ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}
+DEFAULT_ROOT_SEED = 2008
+# The pairs of Fig. 5, in the paper's numbering: (a) near the goals, (b) arbitrary.
+PAPER_TRACKED_PAIRS = ((394, 1), (394, 2), (191, 4), (67, 1))
+
+
+def generators(seed: int, root_seed: int = DEFAULT_ROOT_SEED):
+    """The training and greedy-tie generators of run ``seed`` (see the module docstring)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
+    sequence = np.random.SeedSequence(int(root_seed), spawn_key=(int(seed),))
+    train, greedy = sequence.spawn(2)
+    return np.random.default_rng(train), np.random.default_rng(greedy)
+
+
+def check_algorithm(algorithm: str) -> str:
+    if algorithm not in ALGORITHMS:
+        raise ConfigError(f"algorithm must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
+    return algorithm
+
+
+def tracked_indices(pairs: Sequence[tuple[int, int]], grid: GridMap):
+    """0-based (states, actions) arrays of pairs given in the paper's numbering."""
+    states = np.array([state_index(s, grid.n_states) for s, _ in pairs], dtype=np.int64)
+    actions = np.array([action_index(a) for _, a in pairs], dtype=np.int64)
+    return states, actions
+
+
+def pair_column(prefix: str, pair: tuple[int, int]) -> str:
+    """Column name of a tracked pair, e.g. ``q_394_1`` for Q(394, 1)."""
+    return f"{prefix}_{pair[0]}_{pair[1]}"
+
+
+@dataclass
+class RunRecord:
+    """Everything one run of the protocol returns. States and actions are 0-based arrays."""
+
+    algorithm: str
+    seed: int
+    root_seed: int
+    config: Config
+    tracked_pairs: tuple[tuple[int, int], ...]  # paper numbering
+    train_steps: np.ndarray
+    train_fails: np.ndarray
+    outcome: np.ndarray  # codes into OUTCOMES
+    tau: np.ndarray
+    greedy_steps: np.ndarray
+    greedy_sum_q_normal: np.ndarray
+    greedy_sum_q_total: np.ndarray
+    tracked_q: np.ndarray  # [episode, pair] QN after each episode
+    tracked_updates: np.ndarray  # [episode, pair] eq. (1) updates so far
+    q_normal: np.ndarray  # final QN [state, action]
+    p_fail: np.ndarray  # final pF [state, action]
+    q_fail: np.ndarray  # final QF [state, action], eq. (2) at the last episode's tau
+    updates: np.ndarray  # final count of eq. (1) updates [state, action]
+    final_path: np.ndarray  # states of the last greedy run (just S if it failed)
+    trace: pd.DataFrame | None  # the recorded window (paper numbering), one row per step
+    trace_overflow: bool
+
+    def episode_columns(self) -> dict[str, np.ndarray]:
+        """The per-episode records as named columns (see :meth:`episodes`)."""
+        n = len(self.train_steps)
+        columns = {
+            "algorithm": np.full(n, self.algorithm, dtype=object),
+            "seed": np.full(n, self.seed),
+            "episode": np.arange(1, n + 1),
+            "tau": self.tau,
+            "train_steps": self.train_steps,
+            "train_fails": self.train_fails,
+            "outcome": np.array(OUTCOMES, dtype=object)[self.outcome],
+            "greedy_steps": self.greedy_steps,
+            "greedy_sum_q_normal": self.greedy_sum_q_normal,
+            "greedy_sum_q_total": self.greedy_sum_q_total,
+        }
+        for j, pair in enumerate(self.tracked_pairs):
+            columns[pair_column("q", pair)] = self.tracked_q[:, j]
+        for j, pair in enumerate(self.tracked_pairs):
+            columns[pair_column("updates", pair)] = self.tracked_updates[:, j]
+        return columns
+
+    def episodes(self) -> pd.DataFrame:
+        """One tidy row per episode."""
+        return pd.DataFrame(self.episode_columns())
+
+
+def run(
+    algorithm: str,
+    seed: int,
+    config: Config | None = None,
+    grid: GridMap | None = None,
+    root_seed: int = DEFAULT_ROOT_SEED,
+    tracked_pairs: Sequence[tuple[int, int]] = PAPER_TRACKED_PAIRS,
+    trace_window: tuple[int, int] | None = None,
+    trace_capacity: int = 200_000,
+) -> RunRecord:
+    """One run of the paper's protocol (``algorithm`` 'ql' or 'aql') for one seed.
+
+    ``trace_window=(first, last)`` records every step of episodes first..last
+    (1-based, inclusive) with the pF each pair was given, for Fig. 2.
+    """
+    check_algorithm(algorithm)
+    config = config if config is not None else Config()
+    grid = grid if grid is not None else load_map()
+    world = build_world(grid)
+    tracked_pairs = tuple((int(s), int(a)) for s, a in tracked_pairs)
+    states, actions = tracked_indices(tracked_pairs, grid)
+    first, last = trace_window if trace_window is not None else (0, -1)
+    if trace_window is not None and not 1 <= first <= last <= config.episodes:
+        raise ConfigError(
+            f"trace_window must satisfy 1 <= first <= last <= episodes ({config.episodes}), "
+            f"got {trace_window}"
+        )
+    rng, greedy_rng = generators(seed, root_seed)
+    out = run_protocol(
+        world, config.settings(accelerated=algorithm == "aql"), rng, greedy_rng,
+        states, actions, int(first), int(last), int(trace_capacity) if trace_window else 0,
+    )
+    (train_steps, train_fails, outcome, tau, greedy_steps, g_normal, g_total, tracked_q,
+     tracked_updates, q_normal, p_fail, q_fail, updates, path, t_episode, t_step, t_state, t_action,
+     t_p_fail, overflow) = out
+    trace = None
+    if trace_window is not None:
+        trace = pd.DataFrame({
+            "episode": t_episode,
+            "step": t_step,
+            "state": t_state + 1,  # the paper's numbering
+            "action": t_action + 1,
+            "p_fail": t_p_fail,
+        })
+    return RunRecord(
+        algorithm, int(seed), int(root_seed), config, tracked_pairs, train_steps, train_fails,
+        outcome, tau, greedy_steps, g_normal, g_total, tracked_q, tracked_updates, q_normal,
+        p_fail, q_fail, updates, path, trace, bool(overflow),
+    )
+
+
+# --- many seeds ---------------------------------------------------------------
+
+def _run_chunk(args) -> pd.DataFrame:
+    algorithm, seeds, config, grid, root_seed, tracked_pairs = args
+    runs = [run(algorithm, s, config, grid, root_seed, tracked_pairs).episode_columns()
+            for s in seeds]
+    return pd.DataFrame({name: np.concatenate([r[name] for r in runs]) for name in runs[0]})
+
+
+def _chunk_key(algorithm, seeds, config, grid, root_seed, tracked_pairs) -> str:
+    blob = json.dumps(
+        [algorithm, list(map(int, seeds)), asdict(config), grid.to_text(), int(root_seed),
+         [list(p) for p in tracked_pairs]],
+        sort_keys=True,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def run_seeds(
+    algorithm: str | Sequence[str],
+    seeds: Iterable[int],
+    config: Config | None = None,
+    grid: GridMap | None = None,
+    root_seed: int = DEFAULT_ROOT_SEED,
+    tracked_pairs: Sequence[tuple[int, int]] = PAPER_TRACKED_PAIRS,
+    workers: int | None = None,
+    chunk_size: int = 50,
+    checkpoint_dir: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> pd.DataFrame:
+    """The protocol for many seeds, one tidy row per (algorithm, seed, episode).
+
+    ``algorithm`` is 'ql', 'aql' or a list of them. Seeds run in chunks over
+    ``workers`` processes (default: every core). With ``checkpoint_dir``,
+    each finished chunk is written there and reused by a later call with the
+    same inputs, so an interrupted run loses nothing already computed.
+    ``progress(done, total)`` is called as runs finish. The result is the
+    same whatever ``workers`` and ``chunk_size`` are.
+    """
+    algorithms = [algorithm] if isinstance(algorithm, str) else list(dict.fromkeys(algorithm))
+    for name in algorithms:
+        check_algorithm(name)
+    config = config if config is not None else Config()
+    grid = grid if grid is not None else load_map()
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ConfigError("no seeds to run")
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError("seeds must not repeat")
+    tracked_pairs = tuple((int(s), int(a)) for s, a in tracked_pairs)
+    tracked_indices(tracked_pairs, grid)  # fail now, not in a worker
+    tasks = [
+        (name, seeds[i:i + chunk_size], config, grid, root_seed, tracked_pairs)
+        for name in algorithms
+        for i in range(0, len(seeds), chunk_size)
+    ]
+    total = len(algorithms) * len(seeds)
+    results: list[pd.DataFrame | None] = [None] * len(tasks)
+    paths: list[Path | None] = [None] * len(tasks)
+    if checkpoint_dir is not None:
+        checkpoint_dir = Path(checkpoint_dir)
+        checkpoint_dir.mkdir(parents=True, exist_ok=True)
+        for i, task in enumerate(tasks):
+            paths[i] = checkpoint_dir / f"{task[0]}-{_chunk_key(*task)}.pkl"
+            if paths[i].exists():
+                results[i] = pd.read_pickle(paths[i])
+    done = sum(len(tasks[i][1]) for i, r in enumerate(results) if r is not None)
+    if progress:
+        progress(done, total)
+
+    def finish(i, frame):
+        nonlocal done
+        results[i] = frame
+        if paths[i] is not None:
+            temporary = paths[i].with_suffix(".tmp")
+            frame.to_pickle(temporary)
+            os.replace(temporary, paths[i])
+        done += len(tasks[i][1])
+        if progress:
+            progress(done, total)
+
+    pending = [i for i, r in enumerate(results) if r is None]
+    workers = workers if workers is not None else (os.cpu_count() or 1)
+    if workers <= 1 or len(pending) <= 1:
+        for i in pending:
+            finish(i, _run_chunk(tasks[i]))
+    else:
+        warm_up()  # compile (or load) once here; forked workers inherit it
+        context = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = {pool.submit(_run_chunk, tasks[i]): i for i in pending}
+            for future in as_completed(futures):
+                finish(futures[future], future.result())
+    return pd.concat(results, ignore_index=True)
+
+
+def warm_up() -> None:
+    """Compile the loop (or load it from numba's cache) with a one-episode run."""
+    from .gridworld import parse_map
+
+    tiny = parse_map("SG\n", "<warm-up>")
+    run("aql", 0, Config(episodes=1), tiny, tracked_pairs=((1, 1),))

@@ -1,0 +1,292 @@
+"""The grid world of Section IV-A: map files, the transition table, the paper's numbering.
+
+A map file is plain text, one line per row, top row first::
+
+    .  free cell          S  the start (exactly one)
+    G  goal: +100, ends   F  fail: -100, ends the episode (METHOD.md #3)
+
+A line starting with ``#`` is a comment. Any rectangular map is accepted.
+
+Numbering (METHOD.md #2). The paper numbers states 1..400 from the
+bottom-left cell, left to right, rows upward, and actions 1 East, 2 West,
+3 South, 4 North. The code uses 0-based indices: ``state = paper_state - 1``
+and ``action = paper_action - 1``; :func:`state_index`, :func:`paper_state`,
+:func:`action_index` and :func:`paper_action` convert.
+
+The world is deterministic. Every move goes through :func:`step`, which takes
+the random generator, so a slip probability can be added there without
+touching the learners.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .paths import PAPER_MAP
+
+EAST, WEST, SOUTH, NORTH = 0, 1, 2, 3
+ACTION_NAMES = ("East", "West", "South", "North")
+N_ACTIONS = 4
+# (row change, column change) of each action, rows counted from the bottom.
+ACTION_MOVES = ((0, 1), (0, -1), (-1, 0), (1, 0))
+
+FREE, START, GOAL, FAIL = ".", "S", "G", "F"
+CELL_KINDS = FREE + START + GOAL + FAIL
+
+REWARD_GOAL = 100.0
+REWARD_FAIL = -100.0
+
+
+class MapError(ValueError):
+    """A map file that cannot be a grid world; the message names file, line and column."""
+
+
+class World(NamedTuple):
+    """A grid world as arrays the compiled loop reads (state indices are 0-based).
+
+    next_state[s, a]  state reached by action a in s (s itself if a is invalid)
+    valid[s, a]       action a exists in s: no move leaves the grid
+    reward[s]         reward for entering s: +100 goal, -100 fail, 0 otherwise
+    is_goal[s], is_fail[s]
+    start             the start state
+    """
+
+    next_state: np.ndarray
+    valid: np.ndarray
+    reward: np.ndarray
+    is_goal: np.ndarray
+    is_fail: np.ndarray
+    start: int
+
+
+class GridMap(NamedTuple):
+    """A parsed map: ``cells[row, col]`` with row 0 the *bottom* row, as the paper numbers."""
+
+    cells: np.ndarray  # dtype '<U1'
+    source: str
+
+    @property
+    def height(self) -> int:
+        return self.cells.shape[0]
+
+    @property
+    def width(self) -> int:
+        return self.cells.shape[1]
+
+    @property
+    def n_states(self) -> int:
+        return self.cells.size
+
+    def state_of(self, row: int, col: int) -> int:
+        """0-based state index of the cell at ``row`` (from the bottom), ``col``."""
+        return row * self.width + col
+
+    def cell_of(self, state: int) -> tuple[int, int]:
+        """``(row from the bottom, col)`` of a 0-based state index."""
+        return divmod(state, self.width)
+
+    def kind(self, state: int) -> str:
+        return str(self.cells[self.cell_of(state)])
+
+    def states_of_kind(self, kind: str) -> np.ndarray:
+        return np.flatnonzero(self.cells.ravel() == kind)
+
+    def to_text(self) -> str:
+        """The map in the file format, top row first (no comments)."""
+        return "\n".join("".join(row) for row in self.cells[::-1]) + "\n"
+
+
+# --- the paper's numbering --------------------------------------------------
+
+def state_index(paper_state: int, n_states: int = 400) -> int:
+    """0-based index of the paper's state number (1..n_states)."""
+    if not 1 <= int(paper_state) <= n_states:
+        raise ValueError(f"state {paper_state} is outside 1..{n_states}")
+    return int(paper_state) - 1
+
+
+def paper_state(index: int) -> int:
+    """The paper's state number (1-based) of a 0-based index."""
+    return int(index) + 1
+
+
+def action_index(paper_action: int) -> int:
+    """0-based index of the paper's action number (1 East, 2 West, 3 South, 4 North)."""
+    if not 1 <= int(paper_action) <= N_ACTIONS:
+        raise ValueError(f"action {paper_action} is outside 1..4 (1 East, 2 West, 3 South, 4 North)")
+    return int(paper_action) - 1
+
+
+def paper_action(index: int) -> int:
+    """The paper's action number of a 0-based action index."""
+    return int(index) + 1
+
+
+# --- map files ---------------------------------------------------------------
+
+def parse_map(text: str, source: str = "<string>") -> GridMap:
+    """Parse map text (format in the module docstring); raise :class:`MapError` on a bad map."""
+    rows: list[tuple[int, str]] = []  # (line number, row text), top row first
+    blank_after_grid = None
+    for number, line in enumerate(text.splitlines(), start=1):
+        line = line.rstrip("\r")
+        if line.startswith("#"):
+            continue
+        if not line.strip():
+            if rows and blank_after_grid is None:
+                blank_after_grid = number
+            continue
+        if blank_after_grid is not None:
+            raise MapError(f"{source}:{blank_after_grid}: blank line inside the grid")
+        rows.append((number, line))
+    if not rows:
+        raise MapError(f"{source}: empty map (no grid rows)")
+
+    width = len(rows[0][1])
+    for number, line in rows:
+        if len(line) != width:
+            raise MapError(
+                f"{source}:{number}: ragged row: {len(line)} cells, the first row has {width}"
+            )
+        for col, ch in enumerate(line, start=1):
+            if ch not in CELL_KINDS:
+                raise MapError(
+                    f"{source}:{number}:{col}: unknown cell {ch!r} (expected one of . S G F)"
+                )
+
+    cells = np.array([list(line) for _, line in rows], dtype="<U1")[::-1].copy()
+    starts = np.argwhere(cells == START)
+    if len(starts) == 0:
+        raise MapError(f"{source}: no start cell 'S'")
+    if len(starts) > 1:
+        where = ", ".join(_where(rows, cells, r, c) for r, c in starts)
+        raise MapError(f"{source}: {len(starts)} start cells 'S' (one expected), at {where}")
+    if not (cells == GOAL).any():
+        raise MapError(f"{source}: no goal cell 'G'")
+    grid = GridMap(cells, source)
+    if shortest_path_length(grid) is None:
+        r, c = starts[0]
+        raise MapError(
+            f"{source}: no goal is reachable from the start at {_where(rows, cells, r, c)} "
+            "without entering a fail cell"
+        )
+    return grid
+
+
+def _where(rows: list[tuple[int, str]], cells: np.ndarray, row: int, col: int) -> str:
+    """'line L, column C' of a cell, rows counted from the bottom."""
+    line_number = rows[cells.shape[0] - 1 - row][0]
+    return f"line {line_number}, column {col + 1}"
+
+
+def load_map(path: str | Path | None = None) -> GridMap:
+    """Load a map file; the default is the reconstruction of the paper's Fig. 3."""
+    path = Path(path) if path is not None else PAPER_MAP
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MapError(f"{path}: no such map file") from None
+    except (IsADirectoryError, UnicodeDecodeError) as error:
+        raise MapError(f"{path}: cannot read as a text map ({error.__class__.__name__})") from None
+    return parse_map(text, str(path))
+
+
+def shortest_path_length(grid: GridMap) -> int | None:
+    """Fewest actions from S to a goal without entering a fail cell (breadth-first), or None."""
+    start = tuple(np.argwhere(grid.cells == START)[0])
+    distance = {start: 0}
+    queue = deque([start])
+    while queue:
+        row, col = queue.popleft()
+        if grid.cells[row, col] == GOAL:
+            return distance[(row, col)]
+        for d_row, d_col in ACTION_MOVES:
+            nxt = (row + d_row, col + d_col)
+            if (
+                0 <= nxt[0] < grid.height
+                and 0 <= nxt[1] < grid.width
+                and nxt not in distance
+                and grid.cells[nxt] != FAIL
+            ):
+                distance[nxt] = distance[(row, col)] + 1
+                queue.append(nxt)
+    return None
+
+
+# --- the world as arrays -------------------------------------------------------
+
+def build_world(grid: GridMap) -> World:
+    """Transition table, valid-action masks and rewards of a map (Section IV-A)."""
+    rows, cols = np.divmod(np.arange(grid.n_states), grid.width)
+    next_state = np.empty((grid.n_states, N_ACTIONS), dtype=np.int64)
+    valid = np.empty((grid.n_states, N_ACTIONS), dtype=np.bool_)
+    for a, (d_row, d_col) in enumerate(ACTION_MOVES):
+        r, c = rows + d_row, cols + d_col
+        valid[:, a] = (0 <= r) & (r < grid.height) & (0 <= c) & (c < grid.width)
+        next_state[:, a] = np.where(valid[:, a], r * grid.width + c, np.arange(grid.n_states))
+    flat = grid.cells.ravel()
+    is_goal = flat == GOAL
+    is_fail = flat == FAIL
+    reward = np.where(is_goal, REWARD_GOAL, np.where(is_fail, REWARD_FAIL, 0.0))
+    start = int(np.flatnonzero(flat == START)[0])
+    return World(next_state, valid, reward, is_goal, is_fail, start)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def step(world, state, action, rng):
+    """The state reached by ``action`` in ``state``: deterministic, as in the paper.
+
+    ``rng`` is unused today; a slip probability would draw from it here.
+    """
+    return world.next_state[state, action]
+
+
+class GridWorldEnv:
+    """The grid world behind the Gymnasium ``reset``/``step`` interface, for readers and tests.
+
+    ``step`` returns ``(obs, reward, terminated, truncated, info)``: ``terminated``
+    on entering a goal or a fail cell (METHOD.md #3), ``truncated`` after
+    ``max_episode_steps``; ``info["action_mask"]`` marks the valid actions.
+    The learners do not use this class: they run the same :func:`step` on
+    the arrays of :class:`World` inside one compiled loop.
+    """
+
+    def __init__(self, grid: GridMap | None = None, max_episode_steps: int | None = None):
+        self.grid = grid if grid is not None else load_map()
+        self.world = build_world(self.grid)
+        self.max_episode_steps = max_episode_steps
+        self.state = self.world.start
+        self.elapsed = 0
+        self._rng = np.random.default_rng()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self.state = self.world.start
+        self.elapsed = 0
+        return self.state, {"action_mask": self.world.valid[self.state].copy()}
+
+    def step(self, action: int):
+        if not self.world.valid[self.state, action]:
+            raise ValueError(
+                f"action {ACTION_NAMES[action]} leaves the grid from state {paper_state(self.state)}"
+            )
+        self.state = int(step(self.world, self.state, action, self._rng))
+        self.elapsed += 1
+        reward = float(self.world.reward[self.state])
+        terminated = bool(self.world.is_goal[self.state] or self.world.is_fail[self.state])
+        truncated = self.max_episode_steps is not None and self.elapsed >= self.max_episode_steps
+        return self.state, reward, terminated, truncated, {
+            "action_mask": self.world.valid[self.state].copy()
+        }
+
+    def render(self) -> str:
+        """The map as text with the agent drawn as ``A``."""
+        cells = self.grid.cells.copy()
+        cells[self.grid.cell_of(self.state)] = "A"
+        return "\n".join("".join(row) for row in cells[::-1])

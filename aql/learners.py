@@ -1,0 +1,299 @@
+"""Q-learning (Table I) and accelerated Q-learning (Table II): one loop, compiled once.
+
+:func:`run_protocol` is the paper's experiment for one seed: ``episodes``
+training episodes, each followed by a greedy run from S. The same loop is
+both algorithms: with ``accelerated`` off, no pair is ever blamed, every
+``pF`` stays 0, so ``QT = QN`` and the loop is Table I. With it on, a move
+into a fail state takes the fail branch of Table II instead of eq. (1).
+
+Everything random comes from the two generators passed in, so a seed
+decides a run entirely (:mod:`aql.seeding`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .config import REBLAME_MAX, REBLAME_NOISY_OR
+from .equations import (
+    boltzmann,
+    failure_probability,
+    q_fail,
+    q_learning_target,
+    q_learning_update,
+    temperature,
+    trace_length,
+)
+from .gridworld import step
+
+GOAL, FAIL, TRUNCATED = 0, 1, 2
+OUTCOMES = ("goal", "fail", "truncated")
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def total_values(q_normal, q_fail_table, s, out):
+    """``QT(s, .) = QN(s, .) + QF(s, .)``, the values eq. (3) weighs."""
+    for a in range(out.shape[0]):
+        out[a] = q_normal[s, a] + q_fail_table[s, a]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def refresh_q_fail(q_fail_table, p_fail, tau_blamed, tau, frozen):
+    """Eq. (2) for every blamed pair: ``QF = tau * ln(1 - pF)``.
+
+    With the current tau (METHOD.md #5) or, ``frozen``, the tau at the pair's
+    last blame. Needed when tau changes or pF fades.
+    """
+    n_states, n_actions = p_fail.shape
+    for s in range(n_states):
+        for a in range(n_actions):
+            if p_fail[s, a] > 0.0:
+                q_fail_table[s, a] = q_fail(p_fail[s, a], tau_blamed[s, a] if frozen else tau)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def sample_action(probabilities, valid, s, u):
+    """The valid action of ``s`` whose cumulative probability first exceeds the uniform ``u``."""
+    cumulative = 0.0
+    last_valid = -1
+    for a in range(probabilities.shape[0]):
+        if valid[s, a]:
+            cumulative += probabilities[a]
+            last_valid = a
+            if u < cumulative:
+                return a
+    return last_valid  # u within rounding of 1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def max_next_value(q_normal, valid, s_next, valid_only):
+    """``max_a' QN(s', a')`` of eq. (1), over the actions valid in s' (METHOD.md #16)."""
+    best = -np.inf
+    for a in range(q_normal.shape[1]):
+        if (valid[s_next, a] or not valid_only) and q_normal[s_next, a] > best:
+            best = q_normal[s_next, a]
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions, m, tau, st,
+                recorded_p_fail, record_offset):
+    """Table II, fail branch: length l by (4), pF from m - l to m by (5), QF by (2).
+
+    ``trace_states`` / ``trace_actions`` are a ring of the last 2c + 1 pairs,
+    pair i (1-based) at ``(i - 1) % ring``. When the episode is being recorded, the pF given to
+    pair i is written to ``recorded_p_fail[record_offset + i - 1]``.
+    """
+    l = trace_length(m, st.c)
+    first = m - l
+    if st.blame_l_pairs and l > 0:
+        first += 1  # METHOD.md #8: l pairs, m-l+1 .. m
+    ring = trace_states.shape[0]
+    for i in range(first, m + 1):
+        p_new = failure_probability(i, m, l, st.p_min, st.p_max)
+        s = trace_states[(i - 1) % ring]
+        a = trace_actions[(i - 1) % ring]
+        p_old = p_fail[s, a]
+        if st.reblame == REBLAME_MAX:
+            p_new = max(p_old, p_new)
+        elif st.reblame == REBLAME_NOISY_OR:
+            p_new = min(1.0 - (1.0 - p_old) * (1.0 - p_new), st.p_max)
+        p_fail[s, a] = p_new
+        q_fail_table[s, a] = q_fail(p_new, tau)
+        tau_blamed[s, a] = tau
+        if record_offset >= 0:
+            recorded_p_fail[record_offset + i - 1] = p_new
+
+
+@njit(cache=True, error_model="numpy")
+def greedy_run(world, q_normal, q_fail_table, st, rng, stamp, stamp_id, q_total, path):
+    """The greedy run after an episode (Section IV-B): the randomness of (3) removed.
+
+    Follows argmax of QT = QN + QF at the current tau (or of QN, METHOD.md #10) from S.
+    Returns ``(actions, sum of QN, sum of QT)`` along the path to the goal,
+    or ``(greedy_cap, nan, nan)`` if it enters a fail state, loops, or
+    reaches the cap (METHOD.md #11). With lowest-number ties the run is
+    deterministic, so revisiting a state means it loops: it stops there.
+    Writes the states visited into ``path``.
+    """
+    s = world.start
+    steps = 0
+    sum_normal = 0.0
+    sum_total = 0.0
+    deterministic = not st.greedy_random_ties
+    path[0] = s
+    while steps < st.greedy_cap:
+        if deterministic:
+            if stamp[s] == stamp_id:
+                return st.greedy_cap, np.nan, np.nan
+            stamp[s] = stamp_id
+        total_values(q_normal, q_fail_table, s, q_total)
+        best = -1
+        best_value = -np.inf
+        ties = 0
+        for a in range(q_total.shape[0]):
+            if not world.valid[s, a]:
+                continue
+            value = q_normal[s, a] if st.greedy_on_normal else q_total[a]
+            if best < 0 or value > best_value:
+                best, best_value, ties = a, value, 1
+            elif value == best_value and st.greedy_random_ties:
+                ties += 1
+                if rng.random() * ties < 1.0:
+                    best = a
+        sum_normal += q_normal[s, best]
+        sum_total += q_total[best]
+        s = step(world, s, best, rng)
+        steps += 1
+        path[steps] = s
+        if world.is_goal[s]:
+            return steps, sum_normal, sum_total
+        if world.is_fail[s]:
+            if not st.greedy_restart:
+                return st.greedy_cap, np.nan, np.nan
+            s = world.start
+    return st.greedy_cap, np.nan, np.nan
+
+
+@njit(cache=True, error_model="numpy")
+def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
+                 trace_first, trace_last, trace_capacity):
+    """The paper's protocol for one seed: Table I (or Table II with ``st.accelerated``).
+
+    Per episode it records the training steps, failures and outcome, tau, the
+    greedy run's length and its sums of QN and QT, and QN and the number of
+    eq. (1) updates of the tracked pairs; at the end the QN, pF, QF and
+    update-count tables and the last greedy path; for episodes ``trace_first..trace_last`` every state-action pair
+    with the pF it was given (NaN if never blamed).
+    """
+    n_states, n_actions = world.next_state.shape
+    q_normal = np.full((n_states, n_actions), st.q_init)
+    p_fail = np.zeros((n_states, n_actions))
+    q_fail_table = np.zeros((n_states, n_actions))
+    tau_blamed = np.ones((n_states, n_actions))
+    updates = np.zeros((n_states, n_actions), dtype=np.int64)
+    ring = 2 * st.c + 1
+    trace_states = np.zeros(ring, dtype=np.int64)
+    trace_actions = np.zeros(ring, dtype=np.int64)
+    q_total = np.empty(n_actions)
+    probabilities = np.empty(n_actions)
+    stamp = np.full(n_states, -1, dtype=np.int64)
+    path = np.empty(st.greedy_cap + 1, dtype=np.int64)
+
+    n_episodes = st.episodes
+    train_steps = np.zeros(n_episodes, dtype=np.int64)
+    train_fails = np.zeros(n_episodes, dtype=np.int64)
+    outcome = np.zeros(n_episodes, dtype=np.int8)
+    taus = np.zeros(n_episodes)
+    greedy_steps = np.zeros(n_episodes, dtype=np.int64)
+    greedy_sum_normal = np.zeros(n_episodes)
+    greedy_sum_total = np.zeros(n_episodes)
+    tracked_q = np.zeros((n_episodes, tracked_states.shape[0]))
+    tracked_updates = np.zeros((n_episodes, tracked_states.shape[0]), dtype=np.int64)
+
+    rec_episode = np.zeros(trace_capacity, dtype=np.int64)
+    rec_step = np.zeros(trace_capacity, dtype=np.int64)
+    rec_state = np.zeros(trace_capacity, dtype=np.int64)
+    rec_action = np.zeros(trace_capacity, dtype=np.int64)
+    rec_p_fail = np.full(trace_capacity, np.nan)
+    n_recorded = 0
+    trace_overflow = False
+    tau = temperature(st.first_k, st.tau_max, st.tau_min)
+
+    for episode in range(1, n_episodes + 1):
+        tau_before = tau
+        tau = temperature(episode - 1 + st.first_k, st.tau_max, st.tau_min)  # eq. (6)
+        if st.p_fail_decay < 1.0 and episode > 1:
+            p_fail *= st.p_fail_decay  # METHOD.md #7
+            refresh_q_fail(q_fail_table, p_fail, tau_blamed, tau, st.q_fail_frozen)
+        elif tau != tau_before and not st.q_fail_frozen:
+            q_fail_table *= tau / tau_before  # eq. (2) at the new tau: QF is proportional to tau
+        recording = trace_first <= episode <= trace_last
+        s = world.start  # choose a starting state, s
+        m = 0  # pairs since the episode began (or since the last failure)
+        position = -1  # where pair m sits in the ring of the last 2c + 1 pairs
+        record_offset = n_recorded if recording else -1
+        steps = 0
+        fails = 0
+        ended = TRUNCATED
+        while True:  # repeat (for each step)
+            # choose an action, a, at s using the policy given in (3)
+            total_values(q_normal, q_fail_table, s, q_total)
+            boltzmann(q_total, world.valid, s, tau, probabilities)
+            a = sample_action(probabilities, world.valid, s, rng.random())
+            # take the action, a, and observe a reward, r, and a next state, s'
+            s_next = step(world, s, a, rng)
+            r = world.reward[s_next]
+            steps += 1
+            m += 1
+            position = position + 1 if position + 1 < ring else 0  # (m - 1) % ring
+            trace_states[position] = s
+            trace_actions[position] = a
+            if recording:
+                if n_recorded < trace_capacity:
+                    rec_episode[n_recorded] = episode
+                    rec_step[n_recorded] = steps
+                    rec_state[n_recorded] = s
+                    rec_action[n_recorded] = a
+                    n_recorded += 1
+                else:
+                    trace_overflow = True
+                    record_offset = -1
+            fail = world.is_fail[s_next]
+            if st.accelerated and fail:
+                # l by (4), pF from m - l to m by (5), QF by (2)
+                blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions, m,
+                            tau, st, rec_p_fail, record_offset)
+            if not (st.accelerated and fail) or st.q_normal_on_fail:
+                # eq. (1); the bootstrap term is 0 at a terminal next state
+                terminal = world.is_goal[s_next] or (fail and st.fail_ends_episode)
+                q_next = 0.0 if terminal else max_next_value(
+                    q_normal, world.valid, s_next, st.bootstrap_valid_only)
+                q_normal[s, a] = q_learning_update(
+                    q_normal[s, a], q_learning_target(r, q_next, st.gamma), st.alpha)
+                updates[s, a] += 1
+            s = s_next  # s <- s'
+            if world.is_goal[s]:  # until s is a goal state
+                ended = GOAL
+                break
+            if fail:
+                fails += 1
+                if st.fail_ends_episode:
+                    ended = FAIL
+                    break
+                m = 0  # the agent stays in the episode: a new trace begins
+                position = -1
+                record_offset = n_recorded if (recording and not trace_overflow) else -1
+            if steps >= st.max_steps:
+                if st.max_steps_is_failure and st.accelerated and m > 0:
+                    blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions,
+                                m, tau, st, rec_p_fail, record_offset)
+                break
+
+        train_steps[episode - 1] = steps
+        train_fails[episode - 1] = fails
+        outcome[episode - 1] = ended
+        taus[episode - 1] = tau
+        g_steps, g_normal, g_total = greedy_run(
+            world, q_normal, q_fail_table, st, greedy_rng, stamp, episode, q_total, path)
+        greedy_steps[episode - 1] = g_steps
+        greedy_sum_normal[episode - 1] = g_normal
+        greedy_sum_total[episode - 1] = g_total
+        for j in range(tracked_states.shape[0]):
+            tracked_q[episode - 1, j] = q_normal[tracked_states[j], tracked_actions[j]]
+            tracked_updates[episode - 1, j] = updates[tracked_states[j], tracked_actions[j]]
+
+    final_path_length = greedy_steps[n_episodes - 1] if not math.isnan(
+        greedy_sum_normal[n_episodes - 1]) else 0
+    return (
+        train_steps, train_fails, outcome, taus, greedy_steps, greedy_sum_normal,
+        greedy_sum_total, tracked_q, tracked_updates, q_normal, p_fail, q_fail_table, updates,
+        path[: final_path_length + 1].copy(),
+        rec_episode[:n_recorded].copy(), rec_step[:n_recorded].copy(),
+        rec_state[:n_recorded].copy(), rec_action[:n_recorded].copy(),
+        rec_p_fail[:n_recorded].copy(), trace_overflow,
+    )

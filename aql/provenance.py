@@ -1,0 +1,62 @@
+"""What produced a data file: parameters, package versions, git commit; written beside it as JSON."""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+from .paths import ROOT
+
+PACKAGES = ("aql", "numpy", "numba", "pandas", "matplotlib", "papermill")
+
+
+def package_versions() -> dict[str, str]:
+    found = {}
+    for name in PACKAGES:
+        try:
+            found[name] = version(name)
+        except PackageNotFoundError:
+            found[name] = "not installed"
+    found["python"] = platform.python_version()
+    return found
+
+
+CODE_PATHS = ("aql", "environment.txt", "pyproject.toml")
+
+
+def code_commit() -> str:
+    """The last commit that changed the code computing the numbers (aql/, the pins).
+
+    Not HEAD: a commit that only adds regenerated outputs does not change
+    it, so regenerating on a clean checkout writes the same sidecar.
+    '+dirty' if that code has uncommitted changes; 'unknown' outside git.
+    """
+    try:
+        commit = subprocess.run(
+            ["git", "log", "-1", "--format=%H", "--", *CODE_PATHS], cwd=ROOT,
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", *CODE_PATHS],
+            cwd=ROOT, capture_output=True, text=True, check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return (commit or "unknown") + ("+dirty" if dirty else "")
+
+
+def write_sidecar(data_path: str | Path, parameters: dict) -> Path:
+    """Write ``<data_path minus suffix>.json`` with the parameters, versions and commit."""
+    data_path = Path(data_path)
+    sidecar = data_path.with_suffix(".json")
+    record = {
+        "data": data_path.name,
+        "parameters": parameters,
+        "versions": package_versions(),
+        "code_commit": code_commit(),
+    }
+    sidecar.write_text(json.dumps(record, indent=2, sort_keys=True, default=str) + "\n")
+    return sidecar
