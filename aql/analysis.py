@@ -111,16 +111,17 @@ def format_headline(seeds: pd.DataFrame, cap: int = 1000) -> str:
 
     table = headline(seeds)
     fmt = lambda x: "-" if np.isnan(x) else f"{x:.0f}"
+    iqr = lambda lo, hi: "no IQR" if np.isnan(lo) else f"IQR {lo:.0f}-{hi:.0f}"
     lines = []
     for _, r in table.iterrows():
         name = ALGORITHMS[r["algorithm"]]
         lines += [
             f"{name} ({r['algorithm']}), {r['seeds']} seeds",
             f"  convergence episode: median {fmt(r['convergence_median'])} "
-            f"[IQR {fmt(r['convergence_q1'])}-{fmt(r['convergence_q3'])}], "
+            f"[{iqr(r['convergence_q1'], r['convergence_q3'])}], "
             f"{r['converged']}/{r['seeds']} seeds converged to a path    paper: {r['paper_convergence']}",
             f"  final greedy length: median {fmt(r['final_median'])} "
-            f"[IQR {fmt(r['final_q1'])}-{fmt(r['final_q3'])}] over seeds reaching a goal; "
+            f"[{iqr(r['final_q1'], r['final_q3'])}] over seeds reaching a goal; "
             f"{r['final_optimal_33']} at the optimum 33    paper: {r['paper_final']}",
             f"    most common: {final_length_counts(seeds, r['algorithm'], cap)}",
             f"  sum of QN along the final greedy path: median "

@@ -113,11 +113,17 @@ def command_run(args) -> int:
     started = time.perf_counter()
     algorithms = list(dict.fromkeys(args.algorithm))
 
+    reported = [-1]
+
     def progress(done, total):
-        if not args.quiet:
-            end = "\n" if done == total else ""
-            print(f"\r{'+'.join(algorithms)}: {done}/{total} runs", end=end, file=sys.stderr,
-                  flush=True)
+        if args.quiet:
+            return
+        label = f"{'+'.join(algorithms)}: {done}/{total} runs"
+        if sys.stderr.isatty():
+            print(f"\r{label}", end="\n" if done == total else "", file=sys.stderr, flush=True)
+        elif done * 10 // total > reported[0]:  # a line per tenth in logs
+            reported[0] = done * 10 // total
+            print(label, file=sys.stderr, flush=True)
 
     table = run_seeds(algorithms, seeds, config, grid, args.root_seed, workers=args.workers,
                       checkpoint_dir=checkpoint, progress=progress)

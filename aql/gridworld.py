@@ -196,26 +196,39 @@ def load_map(path: str | Path | None = None) -> GridMap:
     return parse_map(text, str(path))
 
 
-def shortest_path_length(grid: GridMap) -> int | None:
-    """Fewest actions from S to a goal without entering a fail cell (breadth-first), or None."""
-    start = tuple(np.argwhere(grid.cells == START)[0])
-    distance = {start: 0}
+def shortest_path(grid: GridMap) -> list[int] | None:
+    """A fewest-action path from S to a goal that enters no fail cell (breadth-first).
+
+    0-based states from S to the goal; ties broken by action order (East,
+    West, South, North). None if no goal is reachable.
+    """
+    start = tuple(int(x) for x in np.argwhere(grid.cells == START)[0])
+    parent = {start: None}
     queue = deque([start])
     while queue:
         row, col = queue.popleft()
         if grid.cells[row, col] == GOAL:
-            return distance[(row, col)]
+            cells = [(row, col)]
+            while parent[cells[-1]] is not None:
+                cells.append(parent[cells[-1]])
+            return [grid.state_of(r, c) for r, c in reversed(cells)]
         for d_row, d_col in ACTION_MOVES:
             nxt = (row + d_row, col + d_col)
             if (
                 0 <= nxt[0] < grid.height
                 and 0 <= nxt[1] < grid.width
-                and nxt not in distance
+                and nxt not in parent
                 and grid.cells[nxt] != FAIL
             ):
-                distance[nxt] = distance[(row, col)] + 1
+                parent[nxt] = (row, col)
                 queue.append(nxt)
     return None
+
+
+def shortest_path_length(grid: GridMap) -> int | None:
+    """Fewest actions from S to a goal without entering a fail cell, or None."""
+    path = shortest_path(grid)
+    return None if path is None else len(path) - 1
 
 
 # --- the world as arrays -------------------------------------------------------

@@ -1,0 +1,109 @@
+"""What every notebook does around its computation: check parameters, write data and figures.
+
+A notebook's ``parameters`` cell declares each parameter as
+``name: type = default  # what it is``; the next cell calls
+:func:`check_parameters`, which checks every annotated name against its type
+and range before anything runs. Outputs go to ``data/<artefact>.csv`` (with a
+JSON sidecar) and ``figures/<artefact>.png`` / ``.pdf``, deterministically,
+under the repository or under ``output_dir`` when a rerun sets it.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import matplotlib
+import pandas as pd
+
+from .paths import DATA_DIR, FIGURES_DIR
+from .provenance import write_sidecar
+
+matplotlib.use("Agg")  # files first; a notebook displays the PNG it wrote
+
+import matplotlib.pyplot as plt  # noqa: E402
+
+_TYPES = {"int": int, "float": float, "str": str, "bool": bool, "list": list, "dict": dict}
+PNG_METADATA = {"Software": None}
+PDF_METADATA = {"Creator": None, "Producer": None, "CreationDate": None}
+
+
+class ParameterError(ValueError):
+    """A notebook parameter with a wrong type or out of range."""
+
+    def _render_traceback_(self):  # IPython shows this one line instead of a traceback
+        return [f"ParameterError: {self}"]
+
+
+def check_parameters(namespace: dict, ranges: dict | None = None) -> dict:
+    """Check the parameters cell's names: each value against its annotation, then its range.
+
+    ``ranges`` maps a name to ``(low, high)``, inclusive, either end ``None``
+    for unbounded. Returns ``{name: value}`` of every parameter.
+    """
+    annotations = namespace.get("__annotations__", {})
+    if not annotations:
+        raise ParameterError("no annotated parameters found (is the parameters cell run?)")
+    values = {}
+    for name, annotation in annotations.items():
+        kind = annotation if isinstance(annotation, str) else getattr(annotation, "__name__", "")
+        expected = _TYPES.get(kind)
+        value = namespace.get(name)
+        if expected is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        elif expected is not None and (
+            not isinstance(value, expected) or (expected is int and isinstance(value, bool))
+        ):
+            raise ParameterError(f"parameter {name} must be {kind}, got {value!r} ({type(value).__name__})")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ParameterError(f"parameter {name} must be finite, got {value!r}")
+        values[name] = value
+    for name, (low, high) in (ranges or {}).items():
+        if name not in values:
+            raise ParameterError(f"range given for {name!r}, which is not a parameter")
+        value = values[name]
+        if (low is not None and value < low) or (high is not None and value > high):
+            bounds = f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
+            raise ParameterError(f"parameter {name} must be in {bounds}, got {value!r}")
+    namespace.update(values)
+    return values
+
+
+class Outputs(NamedTuple):
+    data: Path
+    figures: Path
+
+
+def output_dirs(output_dir: str = "") -> Outputs:
+    """``data/`` and ``figures/`` of the repository, or of ``output_dir`` if given."""
+    if not output_dir:
+        return Outputs(DATA_DIR, FIGURES_DIR)
+    root = Path(output_dir).expanduser().resolve()
+    return Outputs(root / "data", root / "figures")
+
+
+def write_data(name: str, table: pd.DataFrame, parameters: dict, output_dir: str = "") -> Path:
+    """Write ``data/<name>.csv`` and its JSON sidecar (parameters, versions, code commit)."""
+    folder = output_dirs(output_dir).data
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.csv"
+    table.to_csv(path, index=False, lineterminator="\n")
+    write_sidecar(path, parameters)
+    return path
+
+
+class FigurePaths(NamedTuple):
+    png: Path
+    pdf: Path
+
+
+def savefig(fig, name: str, output_dir: str = "", dpi: int = 150) -> FigurePaths:
+    """Write ``figures/<name>.png`` and ``.pdf`` byte-for-byte reproducibly, then close ``fig``."""
+    folder = output_dirs(output_dir).figures
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = FigurePaths(folder / f"{name}.png", folder / f"{name}.pdf")
+    fig.savefig(paths.png, dpi=dpi, metadata=PNG_METADATA)
+    fig.savefig(paths.pdf, metadata=PDF_METADATA)
+    plt.close(fig)
+    return paths

@@ -1,0 +1,140 @@
+"""Execute every notebook headlessly through papermill: ``python -m aql.reproduce``.
+
+    python -m aql.reproduce                      # every notebook, in place
+    python -m aql.reproduce fig4_learning_curve  # some of them
+    python -m aql.reproduce fig4_learning_curve -p n_seeds 200 --output-dir build/rerun
+
+Each notebook runs in its own kernel; one that fails does not stop the
+others, and the run exits non-zero naming each that failed (its executed
+copy is kept in build/failed/). With default parameters the executed
+notebook replaces the committed one, normalised so that the same code gives
+the same file: papermill's timestamps, durations and paths are removed.
+Parameters given with ``-p`` are checked against the notebook's own list
+(``papermill.inspect_notebook``), since papermill only warns on unknown
+names; such a rerun writes its notebooks, data and figures under
+``--output-dir`` instead, leaving the repository's alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import nbformat
+import papermill
+import yaml
+
+from .paths import NOTEBOOKS_DIR, ROOT
+
+FAILED_DIR = ROOT / "build" / "failed"
+KEPT_PAPERMILL_KEYS = ("parameters", "default_parameters")
+
+
+def notebooks() -> list[Path]:
+    return sorted(NOTEBOOKS_DIR.glob("*.ipynb"))
+
+
+def normalise(path: Path) -> None:
+    """Drop what changes from one identical run to the next: times, durations, paths."""
+    notebook = nbformat.read(path, as_version=4)
+    meta = notebook.metadata.get("papermill", {})
+    notebook.metadata["papermill"] = {k: meta[k] for k in KEPT_PAPERMILL_KEYS if k in meta}
+    for cell in notebook.cells:
+        cell.metadata.pop("papermill", None)
+        cell.metadata.pop("execution", None)
+    nbformat.write(notebook, path)
+
+
+def parse_value(text: str):
+    """A ``-p`` value as papermill's command line reads it (YAML scalars: 3, 0.5, true, text)."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def check_names(path: Path, parameters: dict) -> None:
+    known = papermill.inspect_notebook(str(path))
+    unknown = sorted(set(parameters) - set(known))
+    if unknown:
+        raise ValueError(
+            f"unknown parameter {', '.join(unknown)} for {path.stem} "
+            f"(it has: {', '.join(known) or 'none'})"
+        )
+
+
+def execute(path: Path, parameters: dict, out_dir: Path | None) -> Path:
+    """Run one notebook; return where the executed copy went (build/failed/ if it failed)."""
+    check_names(path, parameters)
+    with tempfile.TemporaryDirectory() as folder:
+        executed = Path(folder) / path.name
+        try:
+            papermill.execute_notebook(
+                str(path), str(executed), parameters=parameters, kernel_name="python3",
+                progress_bar=False, log_output=False, cwd=str(ROOT),
+            )
+        except Exception:
+            if executed.exists():
+                FAILED_DIR.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(executed, FAILED_DIR / path.name)
+            raise
+        normalise(executed)
+        target = (out_dir or NOTEBOOKS_DIR) / path.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(executed, target)
+        return target
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m aql.reproduce", description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help="notebooks to run (default: all), e.g. fig4_learning_curve")
+    parser.add_argument("-p", "--parameter", nargs=2, action="append", default=[],
+                        metavar=("NAME", "VALUE"), help="a parameter for every selected notebook")
+    parser.add_argument("--output-dir", type=Path, default=None,
+                        help="with -p: where notebooks, data/ and figures/ go (default build/rerun)")
+    args = parser.parse_args(argv)
+
+    available = {p.stem: p for p in notebooks()}
+    chosen = [n.removesuffix(".ipynb") for n in args.names] or list(available)
+    missing = [n for n in chosen if n not in available]
+    if missing:
+        print(f"reproduce: no notebook {', '.join(missing)} (have: {', '.join(available)})",
+              file=sys.stderr)
+        return 2
+    parameters = {name: parse_value(value) for name, value in args.parameter}
+    out_dir = None
+    if parameters or args.output_dir:
+        out_dir = (args.output_dir or ROOT / "build" / "rerun").resolve()
+        parameters["output_dir"] = str(out_dir)
+
+    failed = []
+    started = time.perf_counter()
+    for i, name in enumerate(chosen, start=1):
+        print(f"[{i}/{len(chosen)}] {name} ...", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        try:
+            target = execute(available[name], parameters, out_dir and out_dir / "notebooks")
+        except Exception as error:  # noqa: BLE001 - report and go on with the others
+            failed.append(name)
+            message = str(error).strip().splitlines()
+            print(f"[{i}/{len(chosen)}] {name} FAILED: {message[-1] if message else error!r}",
+                  file=sys.stderr, flush=True)
+            continue
+        print(f"[{i}/{len(chosen)}] {name} done in {time.perf_counter() - t0:.0f} s -> "
+              f"{target.relative_to(ROOT) if target.is_relative_to(ROOT) else target}",
+              file=sys.stderr, flush=True)
+    total = time.perf_counter() - started
+    if failed:
+        print(f"reproduce: {len(failed)} of {len(chosen)} notebooks failed: {', '.join(failed)} "
+              f"({total:.0f} s)", file=sys.stderr)
+        return 1
+    print(f"reproduce: {len(chosen)} notebooks executed in {total:.0f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
