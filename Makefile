@@ -13,8 +13,9 @@ $(STAMP): environment.txt pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt
 	touch $(STAMP)
 
-## The main job: the paper's experiment for both algorithms over many seeds, and the headline table.
+## The main job: every notebook through papermill (data/, figures/, notebooks/), then the headline table.
 reproduce: $(STAMP)
+	$(PY) -m aql.reproduce
 	mkdir -p build
 	$(PY) -m aql run --algorithm ql --algorithm aql --seeds $(SEEDS) --out build/headline.csv
 	$(PY) -m aql summary build/headline.csv

@@ -178,10 +178,18 @@ def _run_chunk(args) -> pd.DataFrame:
     return pd.DataFrame({name: np.concatenate([r[name] for r in runs]) for name in runs[0]})
 
 
+def _code_fingerprint() -> str:
+    """A hash of the modules that compute a run, so a checkpoint never outlives a code change."""
+    digest = hashlib.sha256()
+    for name in ("config", "equations", "experiment", "gridworld", "learners"):
+        digest.update((Path(__file__).parent / f"{name}.py").read_bytes())
+    return digest.hexdigest()
+
+
 def _chunk_key(algorithm, seeds, config, grid, root_seed, tracked_pairs) -> str:
     blob = json.dumps(
         [algorithm, list(map(int, seeds)), asdict(config), grid.to_text(), int(root_seed),
-         [list(p) for p in tracked_pairs]],
+         [list(p) for p in tracked_pairs], _code_fingerprint()],
         sort_keys=True,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]

@@ -11,6 +11,7 @@ under the repository or under ``output_dir`` when a rerun sets it.
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import NamedTuple
 
@@ -107,3 +108,22 @@ def savefig(fig, name: str, output_dir: str = "", dpi: int = 150) -> FigurePaths
     fig.savefig(paths.pdf, metadata=PDF_METADATA)
     plt.close(fig)
     return paths
+
+
+def terminal_progress(label: str):
+    """A ``progress(done, total)`` callback for :func:`aql.run_seeds` that writes to the terminal.
+
+    Inside a papermill kernel ``sys.__stderr__`` is the terminal running the
+    batch, not the notebook, so progress is visible there and never stored in
+    the notebook's outputs. One line per tenth of the work.
+    """
+    reported = [-1]
+
+    def progress(done: int, total: int) -> None:
+        tenth = done * 10 // total
+        if tenth > reported[0]:
+            reported[0] = tenth
+            sys.__stderr__.write(f"    {label}: {done}/{total} runs\n")
+            sys.__stderr__.flush()
+
+    return progress
