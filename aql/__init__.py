@@ -1,5 +1,6 @@
 """aql: a reproduction of Park, Kim & Park (2008), Accelerated Q-learning for fail state and action spaces."""
 
+from . import jit  # noqa: F401  (first: sets numba's cache folder before anything compiles)
 from .config import Config, ConfigError
 from .experiment import ALGORITHMS, PAPER_TRACKED_PAIRS, RunRecord, generators, run, run_seeds
 from .gridworld import GridMap, GridWorldEnv, MapError, build_world, load_map, parse_map

@@ -50,6 +50,15 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
+def parse_pair(text: str) -> tuple[int, int]:
+    """'394:1' -> (394, 1), paper numbering."""
+    try:
+        state, action = (int(part) for part in text.split(":"))
+    except ValueError:
+        raise UsageError(f"--track {text!r}: expected STATE:ACTION, e.g. 394:1") from None
+    return state, action
+
+
 def options_epilog() -> str:
     lines = ["options for --option NAME=VALUE (default; the METHOD.md question it answers):"]
     for name, kind, default, help_text, question in Config.describe():
@@ -76,6 +85,10 @@ def build_parser() -> Parser:
     run.add_argument("--episodes", type=int, default=None, help="episodes per run (default 500)")
     run.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                      help="set a parameter of aql.Config (listed below)")
+    run.add_argument("--track", action="append", default=None, metavar="STATE:ACTION",
+                     help="a pair whose QN to record per episode, paper numbering, e.g. 394:1; "
+                          "repeat for more (default: the Fig. 5 pairs 394:1 394:2 191:4 67:1 "
+                          "that exist on the map)")
     run.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
     run.add_argument("--out", type=Path, required=True, help="the CSV to write")
     run.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -109,6 +122,7 @@ def command_run(args) -> int:
         raise UsageError(f"--out {args.out}: expected a .csv file")
     if not args.out.parent.exists():
         raise UsageError(f"--out {args.out}: folder {args.out.parent} does not exist")
+    tracked = None if args.track is None else [parse_pair(text) for text in args.track]
     checkpoint = args.out.with_name(args.out.name + ".checkpoint")
     started = time.perf_counter()
     algorithms = list(dict.fromkeys(args.algorithm))
@@ -125,13 +139,14 @@ def command_run(args) -> int:
             reported[0] = done * 10 // total
             print(label, file=sys.stderr, flush=True)
 
-    table = run_seeds(algorithms, seeds, config, grid, args.root_seed, workers=args.workers,
-                      checkpoint_dir=checkpoint, progress=progress)
+    table = run_seeds(algorithms, seeds, config, grid, args.root_seed, tracked,
+                      workers=args.workers, checkpoint_dir=checkpoint, progress=progress)
     table.to_csv(args.out, index=False)
     write_sidecar(args.out, {
         "algorithms": algorithms,
         "seeds": args.seeds,
         "root_seed": args.root_seed,
+        "tracked_pairs": tracked,
         "map": str(args.map or PAPER_MAP.name),
         "map_text": grid.to_text(),
         "config": {name: getattr(config, name) for name in Config.names()},

@@ -84,8 +84,8 @@ def failure_probability(i, m, l, p_min, p_max):
     the action that entered the fail state. A geometric ramp from ``pmin`` at
     ``i = m - l`` to ``pmax`` at ``i = m``; with ``l = 0`` only ``i = m``, at ``pmax``.
     """
-    if l == 0:
-        return p_max
+    if l == 0 or i == m:
+        return p_max  # exactly: the formula's rounding would put it a hair above pmax
     return p_min * math.exp(math.log(p_max / p_min) * (i - (m - l)) / l)
 
 

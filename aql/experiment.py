@@ -31,6 +31,7 @@ from .gridworld import (
     load_map,
     state_index,
 )
+from .jit import COMPILED_MODULES, source_fingerprint
 from .learners import OUTCOMES, run_protocol
 
 ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}
@@ -41,8 +42,9 @@ PAPER_TRACKED_PAIRS = ((394, 1), (394, 2), (191, 4), (67, 1))
 
 def generators(seed: int, root_seed: int = DEFAULT_ROOT_SEED):
     """The training and greedy-tie generators of run ``seed`` (see the module docstring)."""
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
+    for name, value in (("seed", seed), ("root seed", root_seed)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+            raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
     sequence = np.random.SeedSequence(int(root_seed), spawn_key=(int(seed),))
     train, greedy = sequence.spawn(2)
     return np.random.default_rng(train), np.random.default_rng(greedy)
@@ -56,9 +58,19 @@ def check_algorithm(algorithm: str) -> str:
 
 def tracked_indices(pairs: Sequence[tuple[int, int]], grid: GridMap):
     """0-based (states, actions) arrays of pairs given in the paper's numbering."""
-    states = np.array([state_index(s, grid.n_states) for s, _ in pairs], dtype=np.int64)
-    actions = np.array([action_index(a) for _, a in pairs], dtype=np.int64)
+    try:
+        states = np.array([state_index(s, grid.n_states) for s, _ in pairs], dtype=np.int64)
+        actions = np.array([action_index(a) for _, a in pairs], dtype=np.int64)
+    except ValueError as error:
+        raise ConfigError(f"tracked pair: {error} on {grid.source}") from None
     return states, actions
+
+
+def resolve_tracked(pairs: Sequence[tuple[int, int]] | None, grid: GridMap):
+    """The pairs to track: those given, or the paper's Fig. 5 pairs that exist on this map."""
+    if pairs is None:
+        pairs = [(s, a) for s, a in PAPER_TRACKED_PAIRS if s <= grid.n_states]
+    return tuple((int(s), int(a)) for s, a in pairs)
 
 
 def pair_column(prefix: str, pair: tuple[int, int]) -> str:
@@ -124,20 +136,22 @@ def run(
     config: Config | None = None,
     grid: GridMap | None = None,
     root_seed: int = DEFAULT_ROOT_SEED,
-    tracked_pairs: Sequence[tuple[int, int]] = PAPER_TRACKED_PAIRS,
+    tracked_pairs: Sequence[tuple[int, int]] | None = None,
     trace_window: tuple[int, int] | None = None,
     trace_capacity: int = 200_000,
 ) -> RunRecord:
     """One run of the paper's protocol (``algorithm`` 'ql' or 'aql') for one seed.
 
-    ``trace_window=(first, last)`` records every step of episodes first..last
-    (1-based, inclusive) with the pF each pair was given, for Fig. 2.
+    ``tracked_pairs`` (paper numbering) get their QN and update count recorded
+    after every episode; by default the paper's Fig. 5 pairs that exist on
+    the map. ``trace_window=(first, last)`` records every step of episodes
+    first..last (1-based, inclusive) with the pF each pair was given, for Fig. 2.
     """
     check_algorithm(algorithm)
     config = config if config is not None else Config()
     grid = grid if grid is not None else load_map()
     world = build_world(grid)
-    tracked_pairs = tuple((int(s), int(a)) for s, a in tracked_pairs)
+    tracked_pairs = resolve_tracked(tracked_pairs, grid)
     states, actions = tracked_indices(tracked_pairs, grid)
     first, last = trace_window if trace_window is not None else (0, -1)
     if trace_window is not None and not 1 <= first <= last <= config.episodes:
@@ -178,18 +192,10 @@ def _run_chunk(args) -> pd.DataFrame:
     return pd.DataFrame({name: np.concatenate([r[name] for r in runs]) for name in runs[0]})
 
 
-def _code_fingerprint() -> str:
-    """A hash of the modules that compute a run, so a checkpoint never outlives a code change."""
-    digest = hashlib.sha256()
-    for name in ("config", "equations", "experiment", "gridworld", "learners"):
-        digest.update((Path(__file__).parent / f"{name}.py").read_bytes())
-    return digest.hexdigest()
-
-
 def _chunk_key(algorithm, seeds, config, grid, root_seed, tracked_pairs) -> str:
     blob = json.dumps(
         [algorithm, list(map(int, seeds)), asdict(config), grid.to_text(), int(root_seed),
-         [list(p) for p in tracked_pairs], _code_fingerprint()],
+         [list(p) for p in tracked_pairs], source_fingerprint(COMPILED_MODULES + ("experiment",))],
         sort_keys=True,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -201,7 +207,7 @@ def run_seeds(
     config: Config | None = None,
     grid: GridMap | None = None,
     root_seed: int = DEFAULT_ROOT_SEED,
-    tracked_pairs: Sequence[tuple[int, int]] = PAPER_TRACKED_PAIRS,
+    tracked_pairs: Sequence[tuple[int, int]] | None = None,
     workers: int | None = None,
     chunk_size: int = 50,
     checkpoint_dir: str | Path | None = None,
@@ -226,7 +232,7 @@ def run_seeds(
         raise ConfigError("no seeds to run")
     if len(set(seeds)) != len(seeds):
         raise ConfigError("seeds must not repeat")
-    tracked_pairs = tuple((int(s), int(a)) for s, a in tracked_pairs)
+    tracked_pairs = resolve_tracked(tracked_pairs, grid)
     tracked_indices(tracked_pairs, grid)  # fail now, not in a worker
     tasks = [
         (name, seeds[i:i + chunk_size], config, grid, root_seed, tracked_pairs)

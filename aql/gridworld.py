@@ -191,7 +191,7 @@ def load_map(path: str | Path | None = None) -> GridMap:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise MapError(f"{path}: no such map file") from None
-    except (IsADirectoryError, UnicodeDecodeError) as error:
+    except (OSError, UnicodeDecodeError) as error:
         raise MapError(f"{path}: cannot read as a text map ({error.__class__.__name__})") from None
     return parse_map(text, str(path))
 

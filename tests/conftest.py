@@ -14,7 +14,6 @@ import sys
 from collections import deque
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -96,6 +95,11 @@ def grid_rows(text: str) -> list[str]:
 @pytest.fixture(scope="session")
 def tiny_text():
     return TINY_MAP
+
+
+@pytest.fixture(scope="session")
+def open_text():
+    return OPEN_MAP
 
 
 @pytest.fixture(scope="session")

@@ -108,6 +108,19 @@ def test_paper_map_shortest_path_own_bfs(paper):
     assert distance.get(394) == 32
 
 
+def test_shortest_path_paper_map(paper):
+    """aql.gridworld.shortest_path: a walk of 33 valid moves from S into a goal, no fail cell."""
+    from aql.gridworld import shortest_path
+
+    path = shortest_path(paper)
+    assert len(path) == 34 and path[0] == 0 and paper_cell(paper, path[-1] + 1) == "G"
+    for a, b in zip(path, path[1:]):
+        (ra, ca), (rb, cb) = divmod(a, 20), divmod(b, 20)
+        assert abs(ra - rb) + abs(ca - cb) == 1
+        assert paper_cell(paper, b + 1) != "F"
+    assert len(set(path)) == len(path)
+
+
 def test_shortest_path_length_small_maps(shortest):
     for text in ["SG\n", "S.G\n", "S\n.\nG\n", "...\nSFG\n", "G.F\n.F.\nS..\n"]:
         assert shortest_path_length(parse_map(text)) == shortest(text)
@@ -297,7 +310,6 @@ def test_error_ragged(tmp_path):
 
 
 def test_error_unknown_character(tmp_path):
-    path = loads(tmp_path, "# one\n# two\nS.\n.X\n..G\n"[:-4] + "\n.G\n")
     text = "# one\n# two\nS.\n.X\n.G\n"
     path = loads(tmp_path, text)
     # line 4, column 2 of the file (comments count)

@@ -1,0 +1,32 @@
+"""Where numba keeps compiled code: a cache folder keyed by the source of the compiled modules.
+
+numba's own cache notices a change to a function's file, but not to the
+functions it inlines from other files: after an edit to ``equations.py``,
+the cached loop of ``learners.py`` would still run the old equations. So the
+cache lives in a folder named by a hash of every compiled module's source;
+any edit starts a fresh folder. Imported by ``aql/__init__.py`` before any
+compiled module, which is what makes the setting take effect.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+COMPILED_MODULES = ("config", "equations", "gridworld", "learners")
+
+
+def source_fingerprint(modules=COMPILED_MODULES) -> str:
+    """A hash of the named modules' source files."""
+    digest = hashlib.sha256()
+    for name in modules:
+        digest.update((PACKAGE_DIR / f"{name}.py").read_bytes())
+    return digest.hexdigest()
+
+
+_base = Path(os.environ.get("NUMBA_CACHE_DIR") or PACKAGE_DIR / "__pycache__")
+numba.config.CACHE_DIR = str(_base / f"aql-numba-{source_fingerprint()[:16]}")
