@@ -18,7 +18,7 @@ def plot_map(grid: GridMap, named_states=(394, 191, 67), show_path: bool = True)
         rows, cols = np.divmod(np.array(path), grid.width)
         ax.plot(cols, rows, color="#2e86c1", linewidth=1.5, alpha=0.8,
                 label=f"a shortest fail-free path ({len(path) - 1} actions)")
-    for number in named_states:
+    for number in [n for n in named_states if n <= grid.n_states]:
         row, col = grid.cell_of(number - 1)
         ax.plot(col, row, marker="o", markersize=11, markerfacecolor="none",
                 markeredgecolor="#c0392b", markeredgewidth=1.4)

@@ -1,0 +1,171 @@
+"""The notebook machinery: parameter checks, deterministic outputs, the papermill batch runner."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import matplotlib.pyplot as plt
+import nbformat
+import numpy as np
+import pandas as pd
+import pytest
+
+from aql import reproduce
+from aql.notebook import ParameterError, check_parameters, output_dirs, savefig, write_data
+from aql.paths import NOTEBOOKS_DIR, ROOT
+
+
+def namespace(**values):
+    """A kernel namespace as the parameters cell leaves it, then papermill's injected values."""
+    annotations = {"n_seeds": "int", "p_min": "float", "label": "str", "flag": "bool"}
+    defaults = {"n_seeds": 10, "p_min": 0.1, "label": "x", "flag": False}
+    return {"__annotations__": annotations, **defaults, **values}
+
+
+def test_check_parameters_accepts_defaults_and_int_for_float():
+    ns = namespace(p_min=1)
+    values = check_parameters(ns, ranges={"n_seeds": (1, None)})
+    assert values == {"n_seeds": 10, "p_min": 1.0, "label": "x", "flag": False}
+    assert isinstance(ns["p_min"], float)
+
+
+@pytest.mark.parametrize(
+    "values, message",
+    [
+        ({"n_seeds": "abc"}, r"parameter n_seeds must be int, got 'abc' \(str\)"),
+        ({"n_seeds": True}, r"parameter n_seeds must be int"),
+        ({"n_seeds": 2.5}, r"parameter n_seeds must be int"),
+        ({"p_min": "0.1"}, r"parameter p_min must be float"),
+        ({"p_min": float("nan")}, r"parameter p_min must be finite"),
+        ({"flag": 1}, r"parameter flag must be bool"),
+        ({"n_seeds": 0}, r"parameter n_seeds must be in \[1, inf\], got 0"),
+        ({"p_min": 1.5}, r"parameter p_min must be in \[0, 1\], got 1.5"),
+    ],
+)
+def test_check_parameters_names_the_bad_parameter(values, message):
+    with pytest.raises(ParameterError, match=message):
+        check_parameters(namespace(**values), ranges={"n_seeds": (1, None), "p_min": (0, 1)})
+
+
+def test_check_parameters_rejects_a_range_for_an_unknown_name():
+    with pytest.raises(ParameterError, match="'n_sedes', which is not a parameter"):
+        check_parameters(namespace(), ranges={"n_sedes": (1, None)})
+
+
+def test_parameter_error_renders_as_one_line_in_ipython():
+    assert ParameterError("parameter x must be int")._render_traceback_() == [
+        "ParameterError: parameter x must be int"
+    ]
+
+
+def figure():
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.plot(np.arange(10), np.arange(10) ** 2, label="a curve")
+    ax.set_title("determinism")
+    ax.legend()
+    return fig
+
+
+def test_savefig_is_byte_identical(tmp_path):
+    first = savefig(figure(), "check", str(tmp_path / "one"))
+    second = savefig(figure(), "check", str(tmp_path / "two"))
+    assert first.png.read_bytes() == second.png.read_bytes()
+    assert first.pdf.read_bytes() == second.pdf.read_bytes()
+    assert b"CreationDate" not in first.pdf.read_bytes()
+
+
+def test_write_data_writes_csv_and_sidecar(tmp_path):
+    table = pd.DataFrame({"episode": [1, 2], "value": [0.5, 0.25]})
+    path = write_data("check", table, {"n_seeds": 3}, str(tmp_path))
+    assert path == output_dirs(str(tmp_path)).data / "check.csv"
+    assert path.read_text() == "episode,value\n1,0.5\n2,0.25\n"
+    sidecar = json.loads(path.with_suffix(".json").read_text())
+    assert sidecar["parameters"] == {"n_seeds": 3}
+    assert sidecar["data"] == "check.csv"
+    assert {"numpy", "numba", "pandas", "matplotlib", "python"} <= set(sidecar["versions"])
+    assert sidecar["code_commit"]
+
+
+def test_output_dirs_default_to_the_repository():
+    assert output_dirs("") == (ROOT / "data", ROOT / "figures")
+
+
+def test_every_notebook_has_one_parameters_cell_with_documented_parameters():
+    import papermill
+
+    paths = reproduce.notebooks()
+    assert paths, "no notebooks found"
+    for path in paths:
+        notebook = nbformat.read(path, as_version=4)
+        tagged = [c for c in notebook.cells if "parameters" in c.metadata.get("tags", [])]
+        assert len(tagged) == 1, f"{path.name}: {len(tagged)} parameters cells"
+        declared = [l for l in tagged[0].source.splitlines() if l.strip() and not l.startswith("#")]
+        inferred = papermill.inspect_notebook(str(path))
+        assert len(inferred) == len(declared), f"{path.name}: papermill could not parse a line"
+        for name, parameter in inferred.items():
+            assert parameter["inferred_type_name"] != "None", f"{path.name}: {name} has no type"
+            assert parameter["help"], f"{path.name}: {name} has no comment"
+        assert "output_dir" in inferred, f"{path.name}: no output_dir parameter"
+        assert notebook.cells[0].cell_type == "markdown", f"{path.name}: no opening markdown"
+
+
+def test_committed_notebooks_are_normalised():
+    for path in reproduce.notebooks():
+        notebook = nbformat.read(path, as_version=4)
+        assert set(notebook.metadata.get("papermill", {})) <= set(reproduce.KEPT_PAPERMILL_KEYS)
+        for cell in notebook.cells:
+            assert "papermill" not in cell.metadata and "execution" not in cell.metadata
+
+
+def test_normalise_removes_times_durations_and_paths(tmp_path):
+    notebook = nbformat.v4.new_notebook()
+    notebook.cells = [nbformat.v4.new_code_cell("1")]
+    notebook.cells[0].metadata["papermill"] = {"duration": 1.2, "start_time": "t"}
+    notebook.cells[0].metadata["execution"] = {"iopub.execute_input": "t"}
+    notebook.metadata["papermill"] = {
+        "duration": 3.0, "start_time": "t", "end_time": "t", "input_path": "/a", "output_path": "/b",
+        "parameters": {"n": 1}, "default_parameters": {"n": 2},
+    }
+    path = tmp_path / "x.ipynb"
+    nbformat.write(notebook, path)
+    reproduce.normalise(path)
+    cleaned = nbformat.read(path, as_version=4)
+    assert cleaned.metadata["papermill"] == {"parameters": {"n": 1}, "default_parameters": {"n": 2}}
+    assert cleaned.cells[0].metadata == {}
+
+
+def test_batch_runner_rejects_an_unknown_parameter_before_running():
+    with pytest.raises(ValueError, match="unknown parameter n_sedes for fig3_map"):
+        reproduce.check_names(NOTEBOOKS_DIR / "fig3_map.ipynb", {"n_sedes": 3})
+
+
+def test_batch_runner_reports_failures_and_exits_nonzero(tmp_path):
+    """A wrong type fails the notebook at its parameter check; the runner names it and exits 1."""
+    result = subprocess.run(
+        [sys.executable, "-m", "aql.reproduce", "fig3_map", "-p", "map_file", "5",
+         "--output-dir", str(tmp_path)],
+        capture_output=True, text=True, cwd=tmp_path, timeout=300,
+    )
+    assert result.returncode == 1
+    assert "fig3_map FAILED" in result.stderr
+    assert "parameter map_file must be str, got 5 (int)" in result.stderr
+    assert "1 of 1 notebooks failed: fig3_map" in result.stderr
+    assert not (tmp_path / "notebooks" / "fig3_map.ipynb").exists()
+
+
+def test_batch_runner_reruns_a_notebook_elsewhere(tmp_path):
+    """With parameters, a rerun writes its notebook, data and figure under --output-dir."""
+    small = tmp_path / "small.txt"
+    small.write_text("S.G\n.F.\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "aql.reproduce", "fig3_map", "-p", "map_file", str(small),
+         "--output-dir", str(tmp_path / "out")],
+        capture_output=True, text=True, cwd=tmp_path, timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "out" / "notebooks" / "fig3_map.ipynb").exists()
+    cells = pd.read_csv(tmp_path / "out" / "data" / "fig3_map.csv")
+    assert len(cells) == 6 and sorted(cells["kind"]) == [".", ".", ".", "F", "G", "S"]
+    assert (tmp_path / "out" / "figures" / "fig3_map.png").exists()
