@@ -1,0 +1,167 @@
+"""Fig. 6: the final greedy path from S with the Q value of each action taken, over the learned values.
+
+:func:`greedy_path` follows the final tables from S with the rule of
+:func:`aql.learners.greedy_run` (argmax of QT = QN + QF over the valid
+actions, ties to the lowest action number; a revisited state is a loop), so
+a run whose greedy run fails still shows where it goes. :func:`value_map`
+gives the max QT and the greedy action of every state. :func:`plot_optimal_path`
+draws one panel per run.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.colors import SymLogNorm
+
+from ..gridworld import ACTION_MOVES, FAIL, GOAL, GridMap, build_world
+from . import ALGORITHM_STYLE, draw_grid
+
+ENDS = ("goal", "fail", "loop", "cap")
+
+
+def greedy_path(q_normal: np.ndarray, q_fail: np.ndarray, p_fail: np.ndarray, grid: GridMap,
+                max_steps: int = 1000, values: str = "total", gamma: float = 0.9,
+                goal_reward: float = 100.0) -> tuple[pd.DataFrame, str]:
+    """The greedy run from S over final tables (0-based [state, action]), one row per action.
+
+    Rule of :func:`aql.learners.greedy_run`: in each state the valid action
+    with the largest QT = QN + QF (or QN, ``values='normal'``), ties to the
+    lowest action number; stop on entering a goal or a fail state, on
+    revisiting a state (the rule is deterministic, so it loops) or after
+    ``max_steps`` actions. Returns the path (paper numbering: step, state,
+    action, next_state, q_normal, q_fail, q_total, p_fail, and, when it ends
+    at a goal, k = actions still to take after this one and the converged
+    value goal_reward * gamma**k) and how it ended ('goal', 'fail', 'loop', 'cap').
+    """
+    world = build_world(grid)
+    q_total = q_normal + q_fail
+    table = q_total if values == "total" else q_normal
+    s = world.start
+    seen = set()
+    rows = []
+    end = "cap"
+    while len(rows) < max_steps:
+        if s in seen:
+            end = "loop"
+            break
+        seen.add(s)
+        valid = np.flatnonzero(world.valid[s])
+        a = int(valid[np.argmax(table[s, valid])])  # argmax keeps the first: the lowest action
+        s_next = int(world.next_state[s, a])
+        rows.append({"step": len(rows) + 1, "state": s + 1, "action": a + 1, "next_state": s_next + 1,
+                     "q_normal": q_normal[s, a], "q_fail": q_fail[s, a], "q_total": q_total[s, a],
+                     "p_fail": p_fail[s, a]})
+        s = s_next
+        if world.is_goal[s]:
+            end = "goal"
+            break
+        if world.is_fail[s]:
+            end = "fail"
+            break
+    path = pd.DataFrame(rows, columns=["step", "state", "action", "next_state", "q_normal", "q_fail",
+                                       "q_total", "p_fail"])
+    if end == "goal":
+        path["k"] = len(path) - path["step"]
+        path["converged_q"] = goal_reward * gamma ** path["k"].astype(float)
+    else:
+        path["k"] = np.nan
+        path["converged_q"] = np.nan
+    return path, end
+
+
+def value_map(q_normal: np.ndarray, q_fail: np.ndarray, grid: GridMap) -> pd.DataFrame:
+    """Per state (paper numbering): max over valid actions of QT, the greedy action, whether all tie."""
+    world = build_world(grid)
+    q_total = np.where(world.valid, q_normal + q_fail, -np.inf)
+    best = np.argmax(q_total, axis=1)
+    top = q_total[np.arange(grid.n_states), best]
+    n_valid = world.valid.sum(axis=1)
+    n_top = (q_total == top[:, None]).sum(axis=1)
+    return pd.DataFrame({
+        "state": np.arange(grid.n_states) + 1,
+        "kind": [grid.kind(s) for s in range(grid.n_states)],
+        "max_q_total": top,
+        "greedy_action": best + 1,
+        "all_tie": n_top == n_valid,
+    })
+
+
+def _fmt(q: float) -> str:
+    return f"{q:.0f}" if abs(q) >= 9.95 else f"{q:.1f}"
+
+
+def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 60):
+    """One map per run: faint max-QT heat map and greedy arrows, the greedy path with QN per action.
+
+    ``panels``: dicts with ``title``, ``algorithm`` ('ql' or 'aql', for the
+    line style), ``values`` (from :func:`value_map`), ``path`` and ``end``
+    (from :func:`greedy_path`) and ``note`` (a line under the map). A path
+    that does not reach a goal is drawn for its first ``draw_steps`` actions.
+    """
+    n = len(panels)
+    fig, axes = plt.subplots(1, n, figsize=(5.6 * n + 0.6, 7.3), squeeze=False, layout="constrained")
+    norm = SymLogNorm(linthresh=1.0, vmin=-100.0, vmax=100.0, base=10)
+    cmap = plt.get_cmap("RdBu")
+    image = None
+    for ax, panel in zip(axes[0], panels):
+        draw_grid(ax, grid, letters=True, index_labels=True)
+        values = panel["values"]
+        kinds = values["kind"].to_numpy().reshape(grid.height, grid.width)
+        heat = np.ma.masked_where((kinds == FAIL) | (kinds == GOAL),
+                                  values["max_q_total"].to_numpy().reshape(grid.height, grid.width))
+        image = ax.imshow(heat, origin="lower", cmap=cmap, norm=norm, alpha=0.45,
+                          interpolation="nearest")
+        # faint greedy arrows; a dot where every valid action ties (no preference learned)
+        for v in values.itertuples():
+            if v.kind in (FAIL, GOAL):
+                continue
+            row, col = grid.cell_of(v.state - 1)
+            if v.all_tie:
+                ax.plot(col, row, marker=".", markersize=2, color="#707070")
+                continue
+            d_row, d_col = ACTION_MOVES[v.greedy_action - 1]
+            ax.annotate("", (col + 0.32 * d_col, row + 0.32 * d_row),
+                        (col - 0.32 * d_col, row - 0.32 * d_row),
+                        arrowprops=dict(arrowstyle="-|>", color="#606060", lw=0.5, alpha=0.55,
+                                        mutation_scale=5, shrinkA=0, shrinkB=0))
+        path, end = panel["path"], panel["end"]
+        drawn = path if end == "goal" else path.head(draw_steps)
+        style = ALGORITHM_STYLE[panel["algorithm"]]
+        if len(drawn):
+            cells = np.array([grid.cell_of(s - 1) for s in list(drawn["state"]) + [drawn["next_state"].iloc[-1]]])
+            ax.plot(cells[:, 1], cells[:, 0], color=style["color"], linestyle=style["linestyle"],
+                    linewidth=2.0, alpha=0.9, solid_capstyle="round", dash_capstyle="round")
+            for p in drawn.itertuples():
+                row, col = grid.cell_of(p.state - 1)
+                ax.text(col, row, _fmt(p.q_normal), ha="center", va="center", fontsize=5.2,
+                        color="black", bbox=dict(boxstyle="round,pad=0.12", facecolor="white",
+                                                 edgecolor=style["color"], linewidth=0.5, alpha=0.85))
+            last_row, last_col = cells[-1]
+            if end == "fail":
+                ax.plot(last_col, last_row, marker="X", markersize=10, color="#e67e22",
+                        markeredgecolor="black", markeredgewidth=0.6)
+            elif end == "loop":
+                ax.plot(last_col, last_row, marker="o", markersize=11, markerfacecolor="none",
+                        markeredgecolor="#e67e22", markeredgewidth=1.6)
+        ax.set_title(panel["title"], fontsize=9.5)
+        ax.set_xlabel(panel.get("note", ""), fontsize=8)
+    ticks = [-100, -10, -1, 0, 1, 10, 100]
+    bar = fig.colorbar(image, ax=axes[0].tolist(), location="bottom", shrink=0.4, aspect=40, pad=0.02,
+                       ticks=ticks)
+    bar.ax.xaxis.set_minor_locator(plt.NullLocator())
+    bar.ax.set_xticklabels([str(t) for t in ticks])
+    bar.set_label("faint background: max over valid actions of QT(s, a) = QN + QF after the last "
+                  "episode (symmetric log scale); grey arrows: the greedy action (dot: all actions tie)",
+                  fontsize=8)
+    bar.ax.tick_params(labelsize=7)
+    fig.get_layout_engine().set(rect=(0, 0, 1, 0.94))
+    fig.text(0.5, 0.985, "Fig. 6: the final greedy path from S, each cell labelled with QN(s, a) of the "
+             "action taken there", ha="center", va="top", fontsize=11)
+    fig.text(0.5, 0.955, "line: the greedy path (argmax QT, ties to the lowest action number); "
+             "\u2716 the fail state a failed run enters, \u25cb the state where it starts to loop",
+             ha="center", va="top", fontsize=8.5, color="#404040")
+    return fig

@@ -1,0 +1,453 @@
+"""Tables I and II: the paper's pseudo code beside the aql lines that carry it out.
+
+The code column is pulled from the source at run time (:func:`inspect.getsourcelines`
+of the compiled functions' ``py_func``), located by markers: comments that
+are already in :func:`aql.learners.run_protocol` and code substrings. A
+marker that is missing, or no longer unique, raises :class:`MarkerError`
+naming it, so a notebook breaks rather than shows a stale table.
+
+Also here: the equations of METHOD.md beside their functions in
+:mod:`aql.equations`, the open questions of METHOD.md joined with
+:meth:`aql.Config.describe`, the call graph of the loop, the plot of the
+eq. (5) ramps and eq. (2), and a small HTML renderer for all of them.
+"""
+
+from __future__ import annotations
+
+import html
+import inspect
+import re
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from .. import equations, learners
+from ..config import Config
+from ..paths import ROOT
+from . import ALGORITHM_STYLE
+
+METHOD_PATH = ROOT / "METHOD.md"
+
+
+class MarkerError(LookupError):
+    """A line the tables are anchored to is missing from (or ambiguous in) the source."""
+
+
+# --- source lines ---------------------------------------------------------------
+
+def _python_function(function):
+    """The plain Python function behind a numba dispatcher (or the function itself)."""
+    return getattr(function, "py_func", function)
+
+
+def source_lines(function) -> tuple[list[str], int, str]:
+    """(lines without newlines, first line number, file name relative to the repository)."""
+    plain = _python_function(function)
+    lines, start = inspect.getsourcelines(plain)
+    path = Path(inspect.getsourcefile(plain)).resolve()
+    name = path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else path.name
+    return [line.rstrip("\n") for line in lines], start, name
+
+
+def _find(lines: list[str], marker: str, function_name: str, after: int = 0, unique: bool = True) -> int:
+    hits = [i for i, line in enumerate(lines) if i >= after and marker in line]
+    if not hits:
+        raise MarkerError(
+            f"marker {marker!r} not found in {function_name}"
+            + (f" after its line {after + 1}" if after else "")
+            + ": the code changed, so the table of Tables I/II must be updated (aql/figures/tables.py)"
+        )
+    if unique and len(hits) > 1:
+        raise MarkerError(
+            f"marker {marker!r} occurs {len(hits)} times in {function_name}: "
+            "make the marker in aql/figures/tables.py unique"
+        )
+    return hits[0]
+
+
+@dataclass(frozen=True)
+class Snippet:
+    function: str  # e.g. "run_protocol"
+    file: str  # e.g. "aql/learners.py"
+    first: int  # line numbers in the file, inclusive
+    last: int
+    code: str  # dedented
+
+    @property
+    def where(self) -> str:
+        lines = f"{self.first}" if self.first == self.last else f"{self.first}-{self.last}"
+        return f"{self.file}:{lines} ({self.function})"
+
+
+def snippet(function, start: str, end: str | None = None) -> Snippet:
+    """The lines of ``function`` from the unique line containing ``start`` through the
+    first line at or after it containing ``end`` (just the start line if ``end`` is None)."""
+    lines, first_line, file = source_lines(function)
+    name = _python_function(function).__name__
+    i = _find(lines, start, name)
+    j = i if end is None else _find(lines, end, name, after=i, unique=False)
+    return Snippet(name, file, first_line + i, first_line + j, textwrap.dedent("\n".join(lines[i:j + 1])))
+
+
+# --- Tables I and II ------------------------------------------------------------
+
+# The pseudo code of Tables I and II as printed in the paper (its primes, lost in the
+# PDF's text, restored: s', a'). Each row: Table I line, Table II line, where aql does it
+# as (function, start marker, end marker), and a note. A row with both table lines empty
+# is something aql does that the pseudo code leaves out; the note says which reading.
+R = learners.run_protocol
+B = learners.blame_trace
+ALGORITHM_ROWS = [
+    ("Initialize all Q(s, a) values", "Initialize all QN(s, a) values",
+     [(R, "q_normal = np.full(", None)], "QN = q_init = 0 (METHOD.md #15)"),
+    ("", "Initialize all QF(s, a) values",
+     [(R, "p_fail = np.zeros(", "q_fail_table = np.zeros(")],
+     "pF = 0 everywhere, so QF = 0 by (2); Table I never changes them"),
+    ("Repeat (for each episode)", "Repeat (for each episode)",
+     [(R, "for episode in range(", "# eq. (6)")], "tau by (6) at the start of each episode (k = 1 first, #14)"),
+    ("", "",
+     [(R, "if st.p_fail_decay < 1.0", "q_fail_table *= tau / tau_before")],
+     "not in the pseudo code: QF follows the new tau so that (2) holds at every step (#5); "
+     "pF never fades by default (#7)"),
+    ("Choose a starting state, s", "Choose a starting state, s",
+     [(R, "# choose a starting state, s", None)], "the single start S"),
+    ("Repeat (for each step)", "Repeat (for each step)",
+     [(R, "# repeat (for each step)", None)], ""),
+    ("Choose an action, a, at s using policy derived from Q",
+     "Choose an action, a, at s using policy given in (3)",
+     [(R, "# choose an action, a, at s using the policy given in (3)", "sample_action(")],
+     "QT = QN + QF, Boltzmann (3) over the valid actions; in Table I QF = 0, "
+     "so this is Boltzmann over Q with the same tau schedule (#18)"),
+    ("Take the action, a, and observe a reward, r, and a next state, s'",
+     "Take the action, a, and observe a reward, r, and a next state, s'",
+     [(R, "# take the action, a,", "r = world.reward[s_next]")],
+     "deterministic grid: +100 goal, -100 fail, 0 otherwise"),
+    ("", "",
+     [(R, "m += 1", "trace_actions[position] = a")],
+     "not in the pseudo code: the memory Table II needs, the last 2c + 1 pairs of the "
+     "episode; m counts them"),
+    ("", "If (Fail State)",
+     [(R, "fail = world.is_fail[s_next]", "if st.accelerated and fail:")],
+     "with accelerated off this branch is never taken: the same loop is Table I"),
+    ("", "Calculate length, l, using (4) to be discounted in QF",
+     [(R, "# l by (4), pF from m - l to m by (5), QF by (2)", "record_offset)"),
+      (B, "l = trace_length(m, st.c)", None)],
+     "eq. (4): aql.equations.trace_length"),
+    ("", "Assign failure probability, pF, from m - l to m using (5)",
+     [(B, "first = m - l", "p_fail[s, a] = p_new")],
+     "eq. (5): aql.equations.failure_probability; l + 1 pairs m-l..m (#8); "
+     "a pair blamed again takes the new pF (#6)"),
+    ("", "Update QF using (2)",
+     [(B, "q_fail_table[s, a] = q_fail(p_new, tau)", None)],
+     "eq. (2): aql.equations.q_fail, at the current tau (#5)"),
+    ("", "Else",
+     [(R, "if not (st.accelerated and fail)", None)],
+     "QN is not updated on the move into a fail state unless q_normal_on_fail (#4)"),
+    ("Q(s, a) <- Q(s, a) + alpha(r + gamma max_a' Q(s', a') - Q(s, a))",
+     "QN(s, a) <- QN(s, a) + alpha(r + gamma max_a' QN(s', a') - QN(s, a))",
+     [(R, "# eq. (1)", "st.alpha)")],
+     "eq. (1): aql.equations.q_learning_target / q_learning_update; max over the actions "
+     "valid in s' (#16)"),
+    ("s <- s'", "s <- s'", [(R, "# s <- s'", None)], ""),
+    ("Until s is a goal state", "Until s is a goal state",
+     [(R, "# until s is a goal state", "break")], ""),
+    ("", "",
+     [(R, "fails += 1", "break")],
+     "not in the pseudo code: a fail state ends the episode too (#3)"),
+    ("", "",
+     [(R, "= greedy_run(", ")")],
+     "not in the pseudo code: the greedy run after each episode (Section IV-B, #10, #11)"),
+    ("Until a desired number of episodes terminated", "Until a desired number of episodes terminated",
+     [(R, "n_episodes = st.episodes", None)], "500 episodes (Config.episodes)"),
+]
+
+
+def algorithm_table() -> pd.DataFrame:
+    """Tables I and II side by side, each line with the aql code that carries it out."""
+    rows = []
+    for number, (table_1, table_2, anchors, note) in enumerate(ALGORITHM_ROWS, start=1):
+        pieces = [snippet(function, start, end) for function, start, end in anchors]
+        rows.append({
+            "row": number,
+            "table_I": table_1,
+            "table_II": table_2,
+            "aql_where": "; ".join(p.where for p in pieces),
+            "aql_code": "\n".join(p.code for p in pieces),
+            "note": note,
+        })
+    return pd.DataFrame(rows)
+
+
+# --- the equations ---------------------------------------------------------------
+
+EQUATION_FUNCTIONS = {
+    1: ("q_learning_target", "q_learning_update"),
+    2: ("q_fail",),
+    3: ("boltzmann",),
+    4: ("trace_length",),
+    5: ("failure_probability",),
+    6: ("temperature",),
+}
+LOOP_FUNCTIONS = ("run_protocol", "blame_trace", "greedy_run", "refresh_q_fail", "total_values")
+
+
+def method_equations(path: Path = METHOD_PATH) -> dict[int, str]:
+    """``{n: text}`` of the bullets ``- (n) ...`` under METHOD.md's "## Equations"."""
+    text = path.read_text()
+    match = re.search(r"^## Equations\n(.*?)(?=^## )", text, flags=re.S | re.M)
+    if match is None:
+        raise MarkerError(f"no '## Equations' section in {path}")
+    found = {}
+    for item in re.split(r"^- ", match.group(1), flags=re.M)[1:]:
+        head = re.match(r"\((\d+)\)\s*(.*)", item, flags=re.S)
+        if head:
+            found[int(head.group(1))] = " ".join(head.group(2).split())
+    missing = sorted(set(EQUATION_FUNCTIONS) - set(found))
+    if missing:
+        raise MarkerError(f"METHOD.md's Equations section lacks equation(s) {missing}")
+    return found
+
+
+def return_lines(function) -> str:
+    """The ``return`` statements of a function, what it computes."""
+    lines, _, _ = source_lines(function)
+    body = [line.strip() for line in lines if line.strip().startswith("return ")]
+    if not body:
+        raise MarkerError(f"{_python_function(function).__name__} has no return statement")
+    return "\n".join(body)
+
+
+def callers(name: str) -> list[str]:
+    """The loop functions of aql.learners whose source calls ``name(``."""
+    pattern = re.compile(rf"(?<![\w.]){re.escape(name)}\(")
+    found = []
+    for loop in LOOP_FUNCTIONS:
+        lines, _, _ = source_lines(getattr(learners, loop))
+        if loop != name and any(pattern.search(line) for line in lines[1:]):
+            found.append(loop)
+    return found
+
+
+def equation_table() -> pd.DataFrame:
+    """Each equation of METHOD.md beside its function(s) in aql.equations and who calls them."""
+    text = method_equations()
+    rows = []
+    for number, names in EQUATION_FUNCTIONS.items():
+        for name in names:
+            function = getattr(equations, name, None)
+            if function is None:
+                raise MarkerError(f"aql.equations.{name} (eq. ({number})) does not exist")
+            lines, start, file = source_lines(function)
+            rows.append({
+                "equation": number,
+                "method_md": text[number],
+                "function": f"aql.equations.{name}",
+                "where": f"{file}:{start + next(i for i, t in enumerate(lines) if t.lstrip().startswith('def '))}",
+                "returns": return_lines(function),
+                "called_by": ", ".join(callers(name)) or "(none)",
+            })
+    return pd.DataFrame(rows)
+
+
+# --- open questions ----------------------------------------------------------------
+
+def method_questions(path: Path = METHOD_PATH) -> pd.DataFrame:
+    """METHOD.md's "Open questions" table: number, question, default, alternatives, option."""
+    lines = path.read_text().splitlines()
+    try:
+        start = next(i for i, line in enumerate(lines) if line.startswith("## Open questions"))
+    except StopIteration:
+        raise MarkerError(f"no '## Open questions' heading in {path}") from None
+    table = []
+    for line in lines[start + 1:]:
+        if line.startswith("|"):
+            table.append([cell.strip() for cell in line.strip().strip("|").split("|")])
+        elif table:
+            break
+    header, rows = table[0], table[2:]  # table[1] is the |---| line
+    expected = ["#", "question", "default", "alternatives", "option"]
+    if header != expected:
+        raise MarkerError(f"METHOD.md's open-questions header is {header}, expected {expected}")
+    frame = pd.DataFrame(rows, columns=["question", "text", "reading", "alternatives", "option"])
+    frame["question"] = frame["question"].astype(int)
+    return frame
+
+
+def open_questions() -> pd.DataFrame:
+    """One row per METHOD.md question and Config field answering it (none: a row without one)."""
+    questions = method_questions()
+    fields = pd.DataFrame(Config.describe(), columns=["name", "type", "default", "help", "question"])
+    answered = fields.dropna(subset=["question"]).astype({"question": int})
+    unknown = sorted(set(answered["question"]) - set(questions["question"]))
+    if unknown:
+        raise MarkerError(f"Config names METHOD.md question(s) {unknown}, which METHOD.md lacks")
+    merged = questions.merge(answered, on="question", how="left", sort=False)
+    merged["default"] = [repr(v) if isinstance(v, str) else ("" if pd.isna(n) else str(v))
+                         for v, n in zip(merged["default"], merged["name"])]
+    merged = merged.fillna({"name": "", "type": "", "help": ""})
+    named = [sorted(set(re.findall(r"`([A-Za-z_]\w*)`", option)) & set(Config.names()))
+             for option in merged["option"]]
+    merged["method_md_names"] = [", ".join(n) for n in named]
+    return merged[["question", "text", "reading", "alternatives", "option", "name", "type",
+                   "default", "help", "method_md_names"]]
+
+
+def paper_parameters() -> pd.DataFrame:
+    """The Config fields that answer no open question: the paper's own values (Section IV)."""
+    fields = pd.DataFrame(Config.describe(), columns=["name", "type", "default", "help", "question"])
+    return fields[fields["question"].isna()][["name", "type", "default", "help"]].reset_index(drop=True)
+
+
+# --- the loop checked against the tables --------------------------------------------
+
+def check_blame(record, outcomes=learners.OUTCOMES) -> pd.DataFrame:
+    """Each fail episode of ``record``'s trace window against eqs. (4) and (5).
+
+    The pairs given a pF must be exactly positions m - l .. m of the episode, with
+    ``failure_probability(i, m, l)``, l = ``trace_length(m, c)`` (the default readings:
+    l + 1 pairs, #8; a fail state ends the episode, #3; a repeated pair takes the new pF, #6).
+    An episode that ends otherwise must blame nothing.
+    """
+    config = record.config
+    if (config.blamed_pairs, config.fail_ends_episode, config.reblame) != ("l+1", True, "replace"):
+        raise ValueError("check_blame checks the default readings #3, #6, #8 only")
+    if record.trace is None or record.trace_overflow:
+        raise ValueError("the record needs a complete trace window (aql.run(..., trace_window=...))")
+    rows = []
+    for episode, steps in record.trace.groupby("episode", sort=True):
+        outcome = outcomes[record.outcome[episode - 1]]
+        blamed = steps.dropna(subset=["p_fail"])
+        m = len(steps)
+        if outcome != "fail":
+            rows.append({"episode": int(episode), "outcome": outcome, "m": m, "l": -1,
+                         "first_blamed": -1, "pairs_blamed": len(blamed),
+                         "steps_match": blamed.empty, "max_p_gap": 0.0})
+            continue
+        l = equations.trace_length(m, config.c)
+        expected_steps = np.arange(m - l, m + 1)
+        expected_p = np.array([equations.failure_probability(int(i), m, l, config.p_min, config.p_max)
+                               for i in expected_steps])
+        same = np.array_equal(blamed["step"].to_numpy(), expected_steps)
+        gap = float(np.abs(blamed["p_fail"].to_numpy() - expected_p).max()) if same else float("inf")
+        rows.append({"episode": int(episode), "outcome": outcome, "m": m, "l": int(l),
+                     "first_blamed": int(m - l), "pairs_blamed": len(blamed),
+                     "steps_match": same, "max_p_gap": gap})
+    return pd.DataFrame(rows)
+
+
+# --- rendering ---------------------------------------------------------------------
+
+def to_html(frame: pd.DataFrame, code_columns=(), headers: dict | None = None,
+            group: tuple = ()) -> str:
+    """A plain HTML table; ``code_columns`` as preformatted code, newlines kept.
+
+    Consecutive rows equal in every column of ``group`` share those cells (rowspan).
+    """
+    headers = headers or {}
+    columns = list(frame.columns)
+    style_cell = "text-align:left; vertical-align:top; padding:3px 6px; border:1px solid #ccc"
+    out = ['<table style="border-collapse:collapse; font-size:12px">', "<thead><tr>"]
+    out += [f'<th style="{style_cell}">{html.escape(headers.get(c, c))}</th>' for c in columns]
+    out.append("</tr></thead><tbody>")
+    values = frame.astype(str).to_numpy()
+    keys = [tuple(row[columns.index(c)] for c in group) for row in values]
+    spans = [1] * len(values)
+    i = 0
+    while group and i < len(values):
+        j = i + 1
+        while j < len(values) and keys[j] == keys[i]:
+            spans[j] = 0
+            j += 1
+        spans[i] = j - i
+        i = j
+    for r, row in enumerate(values):
+        out.append("<tr>")
+        for column, value in zip(columns, row):
+            if column in group and spans[r] == 0:
+                continue
+            rowspan = f' rowspan="{spans[r]}"' if column in group and spans[r] > 1 else ""
+            if column in code_columns and value:
+                body = f'<pre style="margin:0; font-size:11px">{html.escape(value)}</pre>'
+            else:
+                body = re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(value)).replace("\n", "<br>")
+            out.append(f'<td style="{style_cell}"{rowspan}>{body}</td>')
+        out.append("</tr>")
+    out.append("</tbody></table>")
+    return "\n".join(out)
+
+
+# --- the figure: eq. (5) ramps, eq. (2), and what (2) does to the weight in (3) ----------
+
+def plot_fail_values(ramps: pd.DataFrame, q_fail_curves: pd.DataFrame, weights: pd.DataFrame,
+                     c: int, p_min: float, p_max: float, tau_cross: float | None = None,
+                     q_after_fail: float = -90.0):
+    """Three panels. ``ramps``: l, offset (i - m), p_fail. ``q_fail_curves``: tau, p_fail, q_fail.
+    ``weights``: tau, algorithm ('ql'/'aql'), label, weight (of a known fail move in (3),
+    relative to an untried move). ``tau_cross``: where Q-learning's curve crosses 1 - pmax;
+    ``q_after_fail``: Q-learning's value of a move after one failure, for the title."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.0), layout="constrained")
+    ax = axes[0]
+    levels = sorted(ramps["l"].unique())
+    colors = plt.cm.viridis(np.linspace(0.0, 0.85, len(levels)))
+    for l, color in zip(levels, colors):
+        part = ramps[ramps["l"] == l].sort_values("offset")
+        if len(part) == 1:  # l = 0: the single pair i = m, at pmax
+            ax.plot(part["offset"], part["p_fail"], marker="o", markersize=14, markerfacecolor="none",
+                    markeredgewidth=1.8, linestyle="none", color=color, label=f"l = {l} (only i = m)")
+        else:
+            ax.plot(part["offset"], part["p_fail"], marker="o", color=color, label=f"l = {l}")
+    left = ramps["offset"].min()
+    for value, name, dy in ((p_min, "pmin", -0.045), (p_max, "pmax", 0.02)):
+        ax.axhline(value, color="#999999", linewidth=0.7, linestyle="--", zorder=0)
+        ax.text(left, value + dy, f"{name} = {value:g}", fontsize=8, color="#555555")
+    ax.set_xlabel("position in the trace, i - m (0: the move into the fail state)")
+    ax.set_ylabel("failure probability pF_i")
+    ax.set_ylim(0, 1)
+    ax.set_xlim(left - 0.4, 0.4)
+    ax.set_xticks(np.arange(left, 1))
+    ax.set_title(f"(a) eq. (5): pF from i = m - l to m, each l of eq. (4), c = {c}", fontsize=10)
+    ax.legend(title="l by eq. (4)", fontsize=8, title_fontsize=8, loc="upper left",
+              bbox_to_anchor=(0.0, 0.88))
+
+    ax = axes[1]
+    taus = sorted(q_fail_curves["tau"].unique())
+    tau_colors = plt.cm.plasma(np.linspace(0.0, 0.8, len(taus)))
+    for tau, color in zip(taus, tau_colors):
+        part = q_fail_curves[q_fail_curves["tau"] == tau].sort_values("p_fail")
+        ax.plot(part["p_fail"], -part["q_fail"], color=color, label=f"tau = {tau:g}")
+    ax.set_yscale("log")
+    ax.set_xlim(0, p_max)
+    ax.set_xlabel("failure probability pF")
+    ax.set_ylabel("-QF = -tau ln(1 - pF)  (log scale)")
+    ax.set_title("(b) eq. (2): the fail value QF, proportional to tau", fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+
+    ax = axes[2]
+    for (algorithm, label), part in weights.groupby(["algorithm", "label"], sort=True):
+        style = ALGORITHM_STYLE[algorithm]
+        faint = algorithm == "aql" and "pmin" in label
+        ax.plot(part["tau"], part["weight"], color=style["color"], linestyle=style["linestyle"],
+                linewidth=1.4 if faint else 2.2, alpha=0.55 if faint else 1.0,
+                label=f"{style['label']}: {label}")
+    if tau_cross is not None:
+        ax.axvline(tau_cross, color="#777777", linewidth=0.8, linestyle="--", zorder=0)
+        ax.annotate(f"tau = {tau_cross:.1f}", (tau_cross, 1e-3), xytext=(5, 0),
+                    textcoords="offset points", fontsize=8, color="#555555")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_ylim(1e-6, 3)
+    ax.set_xlabel("temperature tau of eq. (6), log scale (falls over the episodes)")
+    ax.set_ylabel("weight of the move in eq. (3), relative to an untried move")
+    ax.set_title("(c) a move known to fail, in the Boltzmann choice (3)", fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.suptitle(
+        "Eqs. (5) and (2) worked out. By (2), exp(QF/tau) = 1 - pF at every tau: a blamed move keeps "
+        f"at least 1 - pmax of its weight, while Q-learning's learned {q_after_fail:g} weighs "
+        f"exp({q_after_fail:g}/tau)",
+        fontsize=10,
+    )
+    return fig
