@@ -49,6 +49,21 @@ def convergence_episode(greedy_steps: np.ndarray, cap: int = 1000, rule: str = "
     return float(differs[-1] + 2) if differs.size else 1.0
 
 
+def settle_episode(values: np.ndarray, expected: float, tolerance: float = 0.01) -> np.ndarray:
+    """Per run (row of ``values[run, episode]``): the first episode (1-based) from which the
+    value stays within ``tolerance * |expected|`` of ``expected`` to the end; NaN if it ends outside.
+
+    The rule ``stable`` of :func:`convergence_episode`, for a Q value against its converged value.
+    """
+    values = np.atleast_2d(np.asarray(values, dtype=float))
+    close = np.abs(values - expected) <= tolerance * abs(expected)
+    n_episodes = values.shape[1]
+    last_far = np.where(close.all(axis=1), -1, n_episodes - 1 - np.argmax(~close[:, ::-1], axis=1))
+    settle = (last_far + 2).astype(float)
+    settle[~close[:, -1]] = np.nan
+    return settle
+
+
 def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> pd.DataFrame:
     """One row per (algorithm, seed): convergence episode, final greedy length and Q sums."""
     rows = []
@@ -68,8 +83,11 @@ def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> p
     return pd.DataFrame(rows)
 
 
-def headline(seeds: pd.DataFrame) -> pd.DataFrame:
-    """Per algorithm: the distribution over seeds of the paper's single-run numbers."""
+def headline(seeds: pd.DataFrame, optimum: int = 33) -> pd.DataFrame:
+    """Per algorithm: the distribution over seeds of the paper's single-run numbers.
+
+    ``optimum`` is the map's shortest fail-free path (33 on the paper's map).
+    """
     rows = []
     for algorithm in [a for a in ("ql", "aql") if a in set(seeds["algorithm"])]:
         s = seeds[seeds["algorithm"] == algorithm]
@@ -86,7 +104,8 @@ def headline(seeds: pd.DataFrame) -> pd.DataFrame:
             "final_median": q(reached["final_greedy_steps"], 50),
             "final_q1": q(reached["final_greedy_steps"], 25),
             "final_q3": q(reached["final_greedy_steps"], 75),
-            "final_optimal_33": int((s["final_greedy_steps"] == 33).sum()),
+            "optimum": optimum,
+            "final_at_optimum": int((s["final_greedy_steps"] == optimum).sum()),
             "sum_q_normal_median": q(reached["final_sum_q_normal"], 50),
             "sum_q_total_median": q(reached["final_sum_q_total"], 50),
             "paper_convergence": PAPER[algorithm]["convergence_episode"],
@@ -105,11 +124,11 @@ def final_length_counts(seeds: pd.DataFrame, algorithm: str, cap: int = 1000, to
     )
 
 
-def format_headline(seeds: pd.DataFrame, cap: int = 1000) -> str:
+def format_headline(seeds: pd.DataFrame, cap: int = 1000, optimum: int = 33) -> str:
     """The headline table as text: ours (median [IQR]) beside the paper's single run."""
     from .experiment import ALGORITHMS
 
-    table = headline(seeds)
+    table = headline(seeds, optimum)
     fmt = lambda x: "-" if np.isnan(x) else f"{x:.0f}"
     iqr = lambda lo, hi: "no IQR" if np.isnan(lo) else f"IQR {lo:.0f}-{hi:.0f}"
     lines = []
@@ -122,7 +141,7 @@ def format_headline(seeds: pd.DataFrame, cap: int = 1000) -> str:
             f"{r['converged']}/{r['seeds']} seeds converged to a path    paper: {r['paper_convergence']}",
             f"  final greedy length: median {fmt(r['final_median'])} "
             f"[{iqr(r['final_q1'], r['final_q3'])}] over seeds reaching a goal; "
-            f"{r['final_optimal_33']} at the optimum 33    paper: {r['paper_final']}",
+            f"{r['final_at_optimum']} at the optimum {optimum}    paper: {r['paper_final']}",
             f"    most common: {final_length_counts(seeds, r['algorithm'], cap)}",
             f"  sum of QN along the final greedy path: median "
             f"{'-' if np.isnan(r['sum_q_normal_median']) else format(r['sum_q_normal_median'], '.1f')}"

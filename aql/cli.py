@@ -17,7 +17,7 @@ import pandas as pd
 from .analysis import CONVERGENCE_RULES, format_headline, per_seed
 from .config import Config, ConfigError
 from .experiment import ALGORITHMS, DEFAULT_ROOT_SEED, run_seeds
-from .gridworld import MapError, load_map
+from .gridworld import MapError, load_map, parse_map, shortest_path_length
 from .paths import PAPER_MAP
 from .provenance import write_sidecar
 
@@ -169,12 +169,19 @@ def command_summary(args) -> int:
                "greedy_sum_q_total", "outcome"} - set(table.columns)
     if missing:
         raise UsageError(f"{args.csv}: not a CSV written by 'aql run' (missing {', '.join(sorted(missing))})")
-    cap = 1000
+    cap, grid = Config().greedy_cap, load_map()
     sidecar = args.csv.with_suffix(".json")
-    if sidecar.exists():
-        cap = json.loads(sidecar.read_text())["parameters"]["config"]["greedy_cap"]
+    if sidecar.exists():  # what 'aql run' wrote beside the CSV: its cap and its map
+        try:
+            parameters = json.loads(sidecar.read_text()).get("parameters", {})
+            cap = int(parameters.get("config", {}).get("greedy_cap", cap))
+            if "map_text" in parameters:
+                grid = parse_map(parameters["map_text"], f"{sidecar} (map_text)")
+        except (json.JSONDecodeError, AttributeError, TypeError, ValueError) as error:
+            raise UsageError(f"{sidecar}: not the JSON 'aql run' writes ({error})") from None
+    optimum = shortest_path_length(grid)
     print(f"{args.csv}: convergence rule '{args.convergence}' (METHOD.md #12)")
-    print(format_headline(per_seed(table, cap, args.convergence), cap))
+    print(format_headline(per_seed(table, cap, args.convergence), cap, optimum))
     return 0
 
 

@@ -10,6 +10,7 @@ notebooks read them from here.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -63,7 +64,7 @@ class Config:
         100_000, "training steps after which an episode is truncated", 9
     )
     max_steps_is_failure: bool = _param(
-        False, "a truncated episode counts as a failure and is blamed by (4)-(5)", 9
+        False, "an episode reaching max_steps ends as a failure (accelerated: blamed by (4)-(5))", 9
     )
     greedy_values: str = _param(
         "total", "greedy run follows argmax of 'total' QT (current tau) or 'normal' QN", 10,
@@ -75,7 +76,8 @@ class Config:
     )
     greedy_on_fail: str = _param(
         "cap", "a greedy run entering a fail state is recorded as the cap ('cap') "
-        "or restarts from S and keeps counting ('restart')", 11,
+        "or restarts from S and keeps counting ('restart'; with lowest ties it retraces "
+        "its path, so the same as 'cap')", 11,
         ("cap", "restart"),
     )
     first_k: int = _param(1, "the episode count k of (6) in the first episode (1 or 0)", 14)
@@ -89,12 +91,14 @@ class Config:
             value = getattr(self, f.name)
             expected = {"int": int, "float": float, "bool": bool, "str": str}[f.type]
             if expected is float and isinstance(value, int) and not isinstance(value, bool):
-                object.__setattr__(self, f.name, float(value))
-                continue
+                value = float(value)
+                object.__setattr__(self, f.name, value)
             if not isinstance(value, expected) or (expected is int and isinstance(value, bool)):
                 raise ConfigError(
                     f"{f.name} must be {f.type}, got {value!r} ({type(value).__name__})"
                 )
+            if expected is float and not math.isfinite(value):
+                raise ConfigError(f"{f.name} must be a finite number, got {value!r}")
             choices = f.metadata["choices"]
             if choices is not None and value not in choices:
                 raise ConfigError(f"{f.name} must be one of {', '.join(choices)}; got {value!r}")

@@ -32,7 +32,7 @@ from .gridworld import (
     state_index,
 )
 from .jit import COMPILED_MODULES, source_fingerprint
-from .learners import OUTCOMES, run_protocol
+from .learners import GREEDY_ENDS, OUTCOMES, run_protocol
 
 ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}
 DEFAULT_ROOT_SEED = 2008
@@ -91,7 +91,8 @@ class RunRecord:
     train_fails: np.ndarray
     outcome: np.ndarray  # codes into OUTCOMES
     tau: np.ndarray
-    greedy_steps: np.ndarray
+    greedy_steps: np.ndarray  # actions to the goal, or greedy_cap (METHOD.md #11)
+    greedy_end: np.ndarray  # codes into GREEDY_ENDS: goal, fail, loop, cap
     greedy_sum_q_normal: np.ndarray
     greedy_sum_q_total: np.ndarray
     tracked_q: np.ndarray  # [episode, pair] QN after each episode
@@ -100,7 +101,7 @@ class RunRecord:
     p_fail: np.ndarray  # final pF [state, action]
     q_fail: np.ndarray  # final QF [state, action], eq. (2) at the last episode's tau
     updates: np.ndarray  # final count of eq. (1) updates [state, action]
-    final_path: np.ndarray  # states of the last greedy run (just S if it failed)
+    final_path: np.ndarray  # states of the last greedy run, S first, to wherever it ended
     trace: pd.DataFrame | None  # the recorded window (paper numbering), one row per step
     trace_overflow: bool
 
@@ -116,6 +117,7 @@ class RunRecord:
             "train_fails": self.train_fails,
             "outcome": np.array(OUTCOMES, dtype=object)[self.outcome],
             "greedy_steps": self.greedy_steps,
+            "greedy_end": np.array(GREEDY_ENDS, dtype=object)[self.greedy_end],
             "greedy_sum_q_normal": self.greedy_sum_q_normal,
             "greedy_sum_q_total": self.greedy_sum_q_total,
         }
@@ -164,7 +166,7 @@ def run(
         world, config.settings(accelerated=algorithm == "aql"), rng, greedy_rng,
         states, actions, int(first), int(last), int(trace_capacity) if trace_window else 0,
     )
-    (train_steps, train_fails, outcome, tau, greedy_steps, g_normal, g_total, tracked_q,
+    (train_steps, train_fails, outcome, tau, greedy_steps, greedy_end, g_normal, g_total, tracked_q,
      tracked_updates, q_normal, p_fail, q_fail, updates, path, t_episode, t_step, t_state, t_action,
      t_p_fail, overflow) = out
     trace = None
@@ -178,7 +180,7 @@ def run(
         })
     return RunRecord(
         algorithm, int(seed), int(root_seed), config, tracked_pairs, train_steps, train_fails,
-        outcome, tau, greedy_steps, g_normal, g_total, tracked_q, tracked_updates, q_normal,
+        outcome, tau, greedy_steps, greedy_end, g_normal, g_total, tracked_q, tracked_updates, q_normal,
         p_fail, q_fail, updates, path, trace, bool(overflow),
     )
 
@@ -232,6 +234,8 @@ def run_seeds(
         raise ConfigError("no seeds to run")
     if len(set(seeds)) != len(seeds):
         raise ConfigError("seeds must not repeat")
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ConfigError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     tracked_pairs = resolve_tracked(tracked_pairs, grid)
     tracked_indices(tracked_pairs, grid)  # fail now, not in a worker
     tasks = [
@@ -271,7 +275,8 @@ def run_seeds(
             finish(i, _run_chunk(tasks[i]))
     else:
         warm_up()  # compile (or load) once here; forked workers inherit it
-        context = multiprocessing.get_context("fork")
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
             futures = {pool.submit(_run_chunk, tasks[i]): i for i in pending}
             for future in as_completed(futures):

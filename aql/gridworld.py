@@ -134,7 +134,6 @@ def parse_map(text: str, source: str = "<string>") -> GridMap:
     rows: list[tuple[int, str]] = []  # (line number, row text), top row first
     blank_after_grid = None
     for number, line in enumerate(text.splitlines(), start=1):
-        line = line.rstrip("\r")
         if line.startswith("#"):
             continue
         if not line.strip():
@@ -229,6 +228,51 @@ def shortest_path_length(grid: GridMap) -> int | None:
     """Fewest actions from S to a goal without entering a fail cell, or None."""
     path = shortest_path(grid)
     return None if path is None else len(path) - 1
+
+
+def distance_to_goal(grid: GridMap) -> np.ndarray:
+    """Fewest actions from each state into a goal, entering no fail cell (-1: none; 0: a goal).
+
+    One breadth-first search backwards from the goals; 0-based state index.
+    """
+    distance = np.full(grid.n_states, -1, dtype=np.int64)
+    queue = deque()
+    for state in grid.states_of_kind(GOAL):
+        distance[state] = 0
+        queue.append(int(state))
+    while queue:
+        state = queue.popleft()
+        row, col = grid.cell_of(state)
+        for d_row, d_col in ACTION_MOVES:  # a neighbour that moves into this state
+            r, c = row - d_row, col - d_col
+            if 0 <= r < grid.height and 0 <= c < grid.width:
+                neighbour = grid.state_of(r, c)
+                if distance[neighbour] < 0 and grid.cells[r, c] not in (FAIL, GOAL):
+                    distance[neighbour] = distance[state] + 1
+                    queue.append(neighbour)
+    return distance
+
+
+def reachable_states(grid: GridMap) -> np.ndarray:
+    """Which states an episode can visit: reached from S through cells that are neither F nor G.
+
+    The terminal cells themselves are included (they can be entered, not left).
+    """
+    start = int(grid.states_of_kind(START)[0])
+    seen = np.zeros(grid.n_states, dtype=bool)
+    seen[start] = True
+    queue = deque([start])
+    while queue:
+        state = queue.popleft()
+        if grid.kind(state) in (FAIL, GOAL):
+            continue
+        row, col = grid.cell_of(state)
+        for d_row, d_col in ACTION_MOVES:
+            r, c = row + d_row, col + d_col
+            if 0 <= r < grid.height and 0 <= c < grid.width and not seen[grid.state_of(r, c)]:
+                seen[grid.state_of(r, c)] = True
+                queue.append(grid.state_of(r, c))
+    return seen
 
 
 # --- the world as arrays -------------------------------------------------------

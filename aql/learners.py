@@ -7,7 +7,7 @@ both algorithms: with ``accelerated`` off, no pair is ever blamed, every
 into a fail state takes the fail branch of Table II instead of eq. (1).
 
 Everything random comes from the two generators passed in, so a seed
-decides a run entirely (:mod:`aql.seeding`).
+decides a run entirely (:func:`aql.experiment.generators`).
 """
 
 from __future__ import annotations
@@ -30,7 +30,9 @@ from .equations import (
 from .gridworld import step
 
 GOAL, FAIL, TRUNCATED = 0, 1, 2
-OUTCOMES = ("goal", "fail", "truncated")
+OUTCOMES = ("goal", "fail", "truncated")  # how a training episode ended
+GREEDY_GOAL, GREEDY_FAIL, GREEDY_LOOP, GREEDY_CAP = 0, 1, 2, 3
+GREEDY_ENDS = ("goal", "fail", "loop", "cap")  # how a greedy run ended
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -113,12 +115,14 @@ def blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions, m
 def greedy_run(world, q_normal, q_fail_table, st, rng, stamp, stamp_id, q_total, path):
     """The greedy run after an episode (Section IV-B): the randomness of (3) removed.
 
-    Follows argmax of QT = QN + QF at the current tau (or of QN, METHOD.md #10) from S.
-    Returns ``(actions, sum of QN, sum of QT)`` along the path to the goal,
-    or ``(greedy_cap, nan, nan)`` if it enters a fail state, loops, or
-    reaches the cap (METHOD.md #11). With lowest-number ties the run is
-    deterministic, so revisiting a state means it loops: it stops there.
-    Writes the states visited into ``path``.
+    Follows argmax of QT = QN + QF at the current tau (or of QN, METHOD.md #10)
+    from S. Returns ``(end, actions, sum of QN, sum of QT)``, ``end`` one of
+    GREEDY_ENDS; the protocol records a run that does not end at a goal as
+    ``greedy_cap`` (METHOD.md #11). ``path[0..actions]`` holds the states
+    visited. With lowest-number ties the run is deterministic (``step`` is), so
+    revisiting a state means it loops: it stops there. For the same reason a
+    restart from S after a fail state (``greedy_on_fail='restart'``) would only
+    retrace the same path, and is a loop at once.
     """
     s = world.start
     steps = 0
@@ -129,7 +133,7 @@ def greedy_run(world, q_normal, q_fail_table, st, rng, stamp, stamp_id, q_total,
     while steps < st.greedy_cap:
         if deterministic:
             if stamp[s] == stamp_id:
-                return st.greedy_cap, np.nan, np.nan
+                return GREEDY_LOOP, steps, sum_normal, sum_total
             stamp[s] = stamp_id
         total_values(q_normal, q_fail_table, s, q_total)
         best = -1
@@ -151,12 +155,28 @@ def greedy_run(world, q_normal, q_fail_table, st, rng, stamp, stamp_id, q_total,
         steps += 1
         path[steps] = s
         if world.is_goal[s]:
-            return steps, sum_normal, sum_total
+            return GREEDY_GOAL, steps, sum_normal, sum_total
         if world.is_fail[s]:
             if not st.greedy_restart:
-                return st.greedy_cap, np.nan, np.nan
+                return GREEDY_FAIL, steps, sum_normal, sum_total
             s = world.start
-    return st.greedy_cap, np.nan, np.nan
+    return GREEDY_CAP, steps, sum_normal, sum_total
+
+
+def greedy_path(world, q_normal, q_fail_table, settings, seed=0):
+    """The greedy run of :func:`greedy_run` on given tables: ``(states, end)``.
+
+    ``states`` are the 0-based states visited, S first; ``end`` is one of
+    GREEDY_ENDS ('goal', 'fail', 'loop', 'cap'). ``seed`` feeds random ties only.
+    """
+    n_states, n_actions = q_normal.shape
+    stamp = np.full(n_states, -1, dtype=np.int64)
+    path = np.empty(settings.greedy_cap + 1, dtype=np.int64)
+    end, steps, _, _ = greedy_run(
+        world, np.ascontiguousarray(q_normal, dtype=np.float64),
+        np.ascontiguousarray(q_fail_table, dtype=np.float64), settings,
+        np.random.default_rng(seed), stamp, 0, np.empty(n_actions), path)
+    return path[: steps + 1].copy(), GREEDY_ENDS[end]
 
 
 @njit(cache=True, error_model="numpy")
@@ -167,7 +187,7 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     Per episode it records the training steps, failures and outcome, tau, the
     greedy run's length and its sums of QN and QT, and QN and the number of
     eq. (1) updates of the tracked pairs; at the end the QN, pF, QF and
-    update-count tables and the last greedy path; for episodes ``trace_first..trace_last`` every state-action pair
+    update-count tables and the last greedy run's path (to wherever it ended); for episodes ``trace_first..trace_last`` every state-action pair
     with the pF it was given (NaN if never blamed).
     """
     n_states, n_actions = world.next_state.shape
@@ -190,6 +210,7 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     outcome = np.zeros(n_episodes, dtype=np.int8)
     taus = np.zeros(n_episodes)
     greedy_steps = np.zeros(n_episodes, dtype=np.int64)
+    greedy_end = np.zeros(n_episodes, dtype=np.int8)
     greedy_sum_normal = np.zeros(n_episodes)
     greedy_sum_total = np.zeros(n_episodes)
     tracked_q = np.zeros((n_episodes, tracked_states.shape[0]))
@@ -203,6 +224,7 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     n_recorded = 0
     trace_overflow = False
     tau = temperature(st.first_k, st.tau_max, st.tau_min)
+    g_steps = 0
 
     for episode in range(1, n_episodes + 1):
         tau_before = tau
@@ -269,28 +291,36 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
                 position = -1
                 record_offset = n_recorded if (recording and not trace_overflow) else -1
             if steps >= st.max_steps:
-                if st.max_steps_is_failure and st.accelerated and m > 0:
-                    blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions,
-                                m, tau, st, rec_p_fail, record_offset)
+                if st.max_steps_is_failure:  # METHOD.md #9: too long counts as a failure
+                    ended = FAIL
+                    fails += 1
+                    if st.accelerated and m > 0:
+                        blame_trace(p_fail, q_fail_table, tau_blamed, trace_states,
+                                    trace_actions, m, tau, st, rec_p_fail, record_offset)
                 break
 
         train_steps[episode - 1] = steps
         train_fails[episode - 1] = fails
         outcome[episode - 1] = ended
         taus[episode - 1] = tau
-        g_steps, g_normal, g_total = greedy_run(
+        g_end, g_steps, g_normal, g_total = greedy_run(
             world, q_normal, q_fail_table, st, greedy_rng, stamp, episode, q_total, path)
-        greedy_steps[episode - 1] = g_steps
-        greedy_sum_normal[episode - 1] = g_normal
-        greedy_sum_total[episode - 1] = g_total
+        greedy_end[episode - 1] = g_end
+        if g_end == GREEDY_GOAL:
+            greedy_steps[episode - 1] = g_steps
+            greedy_sum_normal[episode - 1] = g_normal
+            greedy_sum_total[episode - 1] = g_total
+        else:  # METHOD.md #11: recorded as the cap
+            greedy_steps[episode - 1] = st.greedy_cap
+            greedy_sum_normal[episode - 1] = np.nan
+            greedy_sum_total[episode - 1] = np.nan
         for j in range(tracked_states.shape[0]):
             tracked_q[episode - 1, j] = q_normal[tracked_states[j], tracked_actions[j]]
             tracked_updates[episode - 1, j] = updates[tracked_states[j], tracked_actions[j]]
 
-    final_path_length = greedy_steps[n_episodes - 1] if not math.isnan(
-        greedy_sum_normal[n_episodes - 1]) else 0
+    final_path_length = g_steps
     return (
-        train_steps, train_fails, outcome, taus, greedy_steps, greedy_sum_normal,
+        train_steps, train_fails, outcome, taus, greedy_steps, greedy_end, greedy_sum_normal,
         greedy_sum_total, tracked_q, tracked_updates, q_normal, p_fail, q_fail_table, updates,
         path[: final_path_length + 1].copy(),
         rec_episode[:n_recorded].copy(), rec_step[:n_recorded].copy(),

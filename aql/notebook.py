@@ -11,7 +11,7 @@ under the repository or under ``output_dir`` when a rerun sets it.
 from __future__ import annotations
 
 import math
-import sys
+import os
 from pathlib import Path
 from typing import NamedTuple
 
@@ -110,20 +110,25 @@ def savefig(fig, name: str, output_dir: str = "", dpi: int = 150) -> FigurePaths
     return paths
 
 
-def terminal_progress(label: str):
-    """A ``progress(done, total)`` callback for :func:`aql.run_seeds` that writes to the terminal.
+PROGRESS_FILE_VARIABLE = "AQL_PROGRESS_FILE"
 
-    Inside a papermill kernel ``sys.__stderr__`` is the terminal running the
-    batch, not the notebook, so progress is visible there and never stored in
-    the notebook's outputs. One line per tenth of the work.
+
+def terminal_progress(label: str):
+    """A ``progress(done, total)`` callback for :func:`aql.run_seeds`, one line per tenth.
+
+    The lines go to the file named by ``$AQL_PROGRESS_FILE``, which
+    ``python -m aql.reproduce`` sets and echoes to its terminal, so progress
+    is visible during a batch and never stored in a notebook's outputs (the
+    kernel's stdout and stderr both are). Without the variable it does nothing.
     """
+    path = os.environ.get(PROGRESS_FILE_VARIABLE)
     reported = [-1]
 
     def progress(done: int, total: int) -> None:
         tenth = done * 10 // total
-        if tenth > reported[0]:
+        if path and tenth > reported[0]:
             reported[0] = tenth
-            sys.__stderr__.write(f"    {label}: {done}/{total} runs\n")
-            sys.__stderr__.flush()
+            with open(path, "a", encoding="utf-8") as log:
+                log.write(f"    {label}: {done}/{total} runs\n")
 
     return progress

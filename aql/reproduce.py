@@ -18,16 +18,20 @@ names; such a rerun writes its notebooks, data and figures under
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import tempfile
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import nbformat
 import papermill
 import yaml
 
+from .notebook import PROGRESS_FILE_VARIABLE
 from .paths import NOTEBOOKS_DIR, ROOT
 
 FAILED_DIR = ROOT / "build" / "failed"
@@ -89,6 +93,37 @@ def execute(path: Path, parameters: dict, out_dir: Path | None) -> Path:
         return target
 
 
+@contextmanager
+def echo_progress():
+    """Set $AQL_PROGRESS_FILE for the kernels and copy what they write there to stderr."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "progress.log"
+        path.touch()
+        os.environ[PROGRESS_FILE_VARIABLE] = str(path)
+        stop = threading.Event()
+
+        def follow():
+            with open(path, encoding="utf-8") as log:
+                while True:
+                    line = log.readline()
+                    if line:
+                        sys.stderr.write(line)
+                        sys.stderr.flush()
+                    elif stop.is_set():
+                        return
+                    else:
+                        time.sleep(0.2)
+
+        reader = threading.Thread(target=follow, daemon=True)
+        reader.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            reader.join(timeout=2)
+            os.environ.pop(PROGRESS_FILE_VARIABLE, None)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m aql.reproduce", description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="notebooks to run (default: all), e.g. fig4_learning_curve")
@@ -111,6 +146,13 @@ def main(argv: list[str] | None = None) -> int:
         out_dir = (args.output_dir or ROOT / "build" / "rerun").resolve()
         parameters["output_dir"] = str(out_dir)
 
+    with echo_progress():
+        failed = run_all(chosen, available, parameters, out_dir)
+    return 1 if failed else 0
+
+
+def run_all(chosen, available, parameters, out_dir) -> list[str]:
+    """Execute each chosen notebook in turn; return the names of those that failed."""
     failed = []
     started = time.perf_counter()
     for i, name in enumerate(chosen, start=1):
@@ -131,9 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     if failed:
         print(f"reproduce: {len(failed)} of {len(chosen)} notebooks failed: {', '.join(failed)} "
               f"({total:.0f} s)", file=sys.stderr)
-        return 1
-    print(f"reproduce: {len(chosen)} notebooks executed in {total:.0f} s", file=sys.stderr)
-    return 0
+    else:
+        print(f"reproduce: {len(chosen)} notebooks executed in {total:.0f} s", file=sys.stderr)
+    return failed
 
 
 if __name__ == "__main__":

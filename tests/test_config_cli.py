@@ -337,3 +337,16 @@ def test_per_seed_by_hand():
     assert rows.loc["ql", "training_goals"] == 2 and rows.loc["aql", "training_goals"] == 2
     assert rows.loc["aql", "final_sum_q_normal"] == 6.0
     assert bool(rows.loc["ql", "reaches_goal"])
+
+
+def test_settle_episode_is_the_stable_rule_for_q_values():
+    from aql.analysis import settle_episode
+
+    values = np.array([
+        [0, 50, 99.5, 100, 100],  # within 1% from episode 3
+        [0, 100, 0, 100, 100],    # leaves and comes back: from episode 4
+        [0, 0, 0, 0, 50],         # ends outside: NaN
+        [100, 100, 100, 100, 100],  # close all along: episode 1
+    ])
+    np.testing.assert_array_equal(settle_episode(values, 100.0), [3, 4, np.nan, 1])
+    np.testing.assert_array_equal(settle_episode(-values, -100.0), [3, 4, np.nan, 1])

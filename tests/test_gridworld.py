@@ -375,3 +375,32 @@ def test_error_directory_and_binary(tmp_path):
 
 def test_map_error_is_value_error():
     assert issubclass(aql.MapError, ValueError)
+
+
+# --- distances and reachability --------------------------------------------------------------
+
+def test_distance_to_goal_matches_bfs_from_every_start():
+    from aql.gridworld import GridMap, distance_to_goal, shortest_path_length
+
+    grid = load_map()
+    distance = distance_to_goal(grid)
+    for state in (0, 66, 190, 210, 392, 393, 250):
+        cells = grid.cells.copy()
+        cells[cells == "S"] = "."
+        cells[grid.cell_of(state)] = "S"
+        assert distance[state] == shortest_path_length(GridMap(cells, "moved")), state
+    assert distance[0] == 33
+    assert (distance[grid.states_of_kind("G")] == 0).all()
+    assert (distance[grid.states_of_kind("F")] == -1).all()
+
+
+def test_reachable_states_stop_at_terminal_cells():
+    from aql.gridworld import reachable_states
+
+    grid = parse_map("S.G.\n", "<one row>")
+    # S and the free cell are visited, G is entered, the cell behind G cannot be reached
+    assert reachable_states(grid).tolist() == [True, True, True, False]
+    unreachable = np.flatnonzero(~reachable_states(load_map())) + 1  # paper numbering
+    # behind the goal strip's first cell 395: the other goals, the top-right corner, and
+    # fail cell 378, boxed in by fail cells and goal 398
+    assert unreachable.tolist() == [378, 396, 397, 398, 399, 400]

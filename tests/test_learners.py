@@ -12,7 +12,7 @@ import pytest
 import aql
 from aql import Config, ConfigError, build_world, parse_map, run, run_seeds
 from aql.gridworld import EAST, NORTH
-from aql.learners import greedy_run
+from aql.learners import GREEDY_ENDS, GREEDY_GOAL, greedy_path, greedy_run
 
 GOAL, FAIL, TRUNCATED = 0, 1, 2  # outcome codes, in the order of aql.learners.OUTCOMES
 TINY_PAIRS = ((1, 1),)  # the paper's tracked pairs (state 394...) do not exist on small maps
@@ -422,10 +422,15 @@ def greedy(grid, q_normal, q_fail_table=None, seed=0, **options):
     n = grid.n_states
     q_fail_table = np.zeros((n, 4)) if q_fail_table is None else q_fail_table
     path = np.empty(st.greedy_cap + 1, dtype=np.int64)
-    steps, sum_normal, sum_total = greedy_run(
+    end, steps, sum_normal, sum_total = greedy_run(
         world, np.asarray(q_normal, dtype=np.float64), q_fail_table, st,
         np.random.default_rng(seed), np.full(n, -1, dtype=np.int64), 1, np.empty(4), path)
-    return int(steps), sum_normal, sum_total, path[: steps + 1].tolist()
+    states = path[: steps + 1].tolist()
+    states_again, end_name = greedy_path(world, q_normal, q_fail_table, st, seed)
+    assert states_again.tolist() == states and end_name == GREEDY_ENDS[end]
+    if end != GREEDY_GOAL:  # the protocol records it as the cap (METHOD.md #11)
+        return st.greedy_cap, np.nan, np.nan, states
+    return int(steps), sum_normal, sum_total, states
 
 
 def tiny_path_values():
@@ -539,7 +544,7 @@ def test_greedy_in_paper_runs(seeds_reference):
 # --- options (METHOD.md open questions) --------------------------------------------------------
 
 def simulate_p_fail(record, world, reblame="replace", decay=1.0, l_pairs=False,
-                    blame_truncated=False, p_max=P_MAX):
+                    blame_truncated=0, p_max=P_MAX):
     """Replay the recorded trace and blame it by (4)-(5) here; return pF, per-step pF, last-blame tau."""
     n = world.valid.shape[0]
     p = np.zeros((n, 4))
@@ -575,8 +580,8 @@ def simulate_p_fail(record, world, reblame="replace", decay=1.0, l_pairs=False,
             if world.is_fail[world.next_state[s, a]]:
                 blame(segment, tau)
                 segment = []
-        if segment and blame_truncated and record.outcome[episode - 1] == TRUNCATED:
-            blame(segment, tau)
+        if segment and blame_truncated and record.train_steps[episode - 1] >= blame_truncated:
+            blame(segment, tau)  # reached max_steps = blame_truncated: a failure (METHOD.md #9)
     return p, per_step, tau_at_blame
 
 
@@ -587,7 +592,7 @@ def simulate_p_fail(record, world, reblame="replace", decay=1.0, l_pairs=False,
     ({"p_fail_decay": 0.5}, {"decay": 0.5}),
     ({"blamed_pairs": "l"}, {"l_pairs": True}),
     ({"fail_ends_episode": False}, {}),
-    ({"max_steps": 5, "max_steps_is_failure": True}, {"blame_truncated": True}),
+    ({"max_steps": 5, "max_steps_is_failure": True}, {"blame_truncated": 5}),
     ({"max_steps": 5}, {}),
     ({"q_fail_tau": "frozen"}, {}),
     ({"q_fail_tau": "frozen", "p_fail_decay": 0.5}, {"decay": 0.5}),
@@ -686,8 +691,11 @@ def test_option_max_steps(tiny_grid):
             t = record.trace
             assert t[t["episode"].isin(np.flatnonzero(truncated) + 1)]["p_fail"].isna().all()
     blamed = tiny_run("aql", tiny_grid, seed=0, episodes=40, max_steps=5, max_steps_is_failure=True)
+    assert not (blamed.outcome == TRUNCATED).any()  # reaching max_steps now ends as a failure
+    too_long = (blamed.train_steps == 5) & (blamed.outcome == FAIL)
+    assert too_long.any() and np.all(blamed.train_fails[too_long] == 1)
     t = blamed.trace
-    for episode in np.flatnonzero(blamed.outcome == TRUNCATED) + 1:
+    for episode in np.flatnonzero(too_long) + 1:
         p = t[t["episode"] == episode]["p_fail"].to_numpy()
         l = eq4(5)  # m = 5: l = c + 1 = 4, pairs 1..5
         np.testing.assert_allclose(p, [eq5(i, 5, l) for i in range(5 - l, 6)], rtol=1e-12)
