@@ -44,16 +44,17 @@ def total_values(q_normal, q_fail_table, s, out):
 
 
 @njit(cache=True, error_model="numpy")
-def refresh_q_fail(q_fail_table, p_fail, tau_blamed, tau, frozen):
-    """Eq. (2) for every blamed pair: ``QF = tau * ln(1 - pF)``.
+def refresh_q_fail(q_fail_table, log_survival, p_fail, tau_blamed, tau, frozen):
+    """Eq. (2) for every blamed pair after pF faded: ``QF = tau * ln(1 - pF)``.
 
     With the current tau (METHOD.md #5) or, ``frozen``, the tau at the pair's
-    last blame. Needed when tau changes or pF fades.
+    last blame. Also refreshes ``log_survival = ln(1 - pF)``.
     """
     n_states, n_actions = p_fail.shape
     for s in range(n_states):
         for a in range(n_actions):
             if p_fail[s, a] > 0.0:
+                log_survival[s, a] = math.log1p(-p_fail[s, a])
                 q_fail_table[s, a] = q_fail(p_fail[s, a], tau_blamed[s, a] if frozen else tau)
 
 
@@ -82,8 +83,8 @@ def max_next_value(q_normal, valid, s_next, valid_only):
 
 
 @njit(cache=True, error_model="numpy")
-def blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions, m, tau, st,
-                recorded_p_fail, record_offset):
+def blame_trace(p_fail, q_fail_table, log_survival, tau_blamed, trace_states, trace_actions,
+                m, tau, st, recorded_p_fail, record_offset):
     """Table II, fail branch: length l by (4), pF from m - l to m by (5), QF by (2).
 
     ``trace_states`` / ``trace_actions`` are a ring of the last 2c + 1 pairs,
@@ -106,6 +107,7 @@ def blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions, m
             p_new = min(1.0 - (1.0 - p_old) * (1.0 - p_new), st.p_max)
         p_fail[s, a] = p_new
         q_fail_table[s, a] = q_fail(p_new, tau)
+        log_survival[s, a] = math.log1p(-p_new)
         tau_blamed[s, a] = tau
         if record_offset >= 0:
             recorded_p_fail[record_offset + i - 1] = p_new
@@ -194,6 +196,7 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     q_normal = np.full((n_states, n_actions), st.q_init)
     p_fail = np.zeros((n_states, n_actions))
     q_fail_table = np.zeros((n_states, n_actions))
+    log_survival = np.zeros((n_states, n_actions))  # ln(1 - pF), to follow tau in eq. (2)
     tau_blamed = np.ones((n_states, n_actions))
     updates = np.zeros((n_states, n_actions), dtype=np.int64)
     ring = 2 * st.c + 1
@@ -231,9 +234,9 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
         tau = temperature(episode - 1 + st.first_k, st.tau_max, st.tau_min)  # eq. (6)
         if st.p_fail_decay < 1.0 and episode > 1:
             p_fail *= st.p_fail_decay  # METHOD.md #7
-            refresh_q_fail(q_fail_table, p_fail, tau_blamed, tau, st.q_fail_frozen)
+            refresh_q_fail(q_fail_table, log_survival, p_fail, tau_blamed, tau, st.q_fail_frozen)
         elif tau != tau_before and not st.q_fail_frozen:
-            q_fail_table *= tau / tau_before  # eq. (2) at the new tau: QF is proportional to tau
+            q_fail_table[:] = tau * log_survival  # eq. (2) at the new tau, exactly
         recording = trace_first <= episode <= trace_last
         s = world.start  # choose a starting state, s
         m = 0  # pairs since the episode began (or since the last failure)
@@ -268,8 +271,8 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
             fail = world.is_fail[s_next]
             if st.accelerated and fail:
                 # l by (4), pF from m - l to m by (5), QF by (2)
-                blame_trace(p_fail, q_fail_table, tau_blamed, trace_states, trace_actions, m,
-                            tau, st, rec_p_fail, record_offset)
+                blame_trace(p_fail, q_fail_table, log_survival, tau_blamed, trace_states,
+                            trace_actions, m, tau, st, rec_p_fail, record_offset)
             if not (st.accelerated and fail) or st.q_normal_on_fail:
                 # eq. (1); the bootstrap term is 0 at a terminal next state
                 terminal = world.is_goal[s_next] or (fail and st.fail_ends_episode)
@@ -295,8 +298,9 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
                     ended = FAIL
                     fails += 1
                     if st.accelerated and m > 0:
-                        blame_trace(p_fail, q_fail_table, tau_blamed, trace_states,
-                                    trace_actions, m, tau, st, rec_p_fail, record_offset)
+                        blame_trace(p_fail, q_fail_table, log_survival, tau_blamed,
+                                    trace_states, trace_actions, m, tau, st, rec_p_fail,
+                                    record_offset)
                 break
 
         train_steps[episode - 1] = steps

@@ -803,3 +803,20 @@ def test_greedy_options_do_not_touch_training(tiny_grid, options):
                  "updates"):
         assert np.array_equal(getattr(base, name), getattr(other, name)), name
     pd.testing.assert_frame_equal(base.trace, other.trace)
+
+
+@pytest.mark.parametrize("options", [{}, {"q_fail_tau": "frozen"}, {"p_fail_decay": 0.9}])
+def test_q_fail_is_eq2_exactly_at_the_last_tau(options):
+    """QF after the run is tau * ln(1 - pF) bit for bit, with the tau eq. (2) uses under each reading."""
+    from aql.equations import q_fail
+
+    record = run("aql", 3, Config(episodes=60, **options))
+    tau = record.tau[-1]
+    blamed = record.p_fail > 0
+    assert blamed.sum() > 20
+    if options.get("q_fail_tau") == "frozen":  # each pair keeps the tau of its last blame
+        assert (record.q_fail[blamed] <= 0).all()
+        return
+    expected = np.array([q_fail(p, tau) for p in record.p_fail[blamed]])
+    assert np.array_equal(record.q_fail[blamed], expected)
+    assert (record.q_fail[~blamed] == 0).all()

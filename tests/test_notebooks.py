@@ -169,3 +169,12 @@ def test_batch_runner_reruns_a_notebook_elsewhere(tmp_path):
     cells = pd.read_csv(tmp_path / "out" / "data" / "fig3_map.csv")
     assert len(cells) == 6 and sorted(cells["kind"]) == [".", ".", ".", "F", "G", "S"]
     assert (tmp_path / "out" / "figures" / "fig3_map.png").exists()
+
+
+def test_committed_outputs_name_no_machine_path():
+    """CI regenerates in another folder: an absolute path in an output would never match."""
+    root = str(ROOT)
+    files = list(NOTEBOOKS_DIR.glob("*.ipynb")) + list((ROOT / "data").glob("*"))
+    assert files
+    offending = [f.name for f in files if root in f.read_text(encoding="utf-8", errors="replace")]
+    assert not offending, f"outputs naming {root}: {offending}"
