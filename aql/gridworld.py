@@ -15,7 +15,9 @@ and ``action = paper_action - 1``; :func:`state_index`, :func:`paper_state`,
 
 The world is deterministic. Every move goes through :func:`step`, which takes
 the random generator, so a slip probability can be added there without
-touching the learners.
+touching the learners' updates. (One thing would then change: the greedy run
+of :mod:`aql.learners` stops at a revisited state because, in a deterministic
+world with lowest-number ties, a revisit can only be a loop.)
 """
 
 from __future__ import annotations
