@@ -3,7 +3,9 @@
 The traces are real: :func:`aql.run` with ``trace_window=(n - 3, n + 1)``
 records every step of those episodes and the pF each pair was given when its
 episode failed. :func:`choose_n` picks the window, :func:`window_episodes`
-summarises it per episode, :func:`plot_traces` draws it.
+summarises it per episode, :func:`plot_traces` draws it. :func:`fail_walls` and
+:func:`wall_summary` measure, over a run's whole trace, where its fail moves end
+(a cell of a fail wall or a single fail cell) and how far up the map its episodes get.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from matplotlib.ticker import NullFormatter
 from matplotlib.patches import FancyBboxPatch
 
 from ..equations import trace_length
-from ..gridworld import GridMap, build_world
+from ..gridworld import FAIL, GridMap, build_world
 from . import CELL_COLORS
 
 # The paper's Fig. 2: episodes n-3 .. n+1 end fail, goal, fail, fail, goal.
@@ -81,6 +83,52 @@ def window_episodes(trace: pd.DataFrame, outcomes: Sequence[str], n: int, grid: 
             "last_blamed": int(blamed["step"].max()) if len(blamed) else 0,
         })
     return pd.DataFrame(rows)
+
+
+def fail_walls(grid: GridMap) -> np.ndarray:
+    """Per 0-based state: a fail cell with a fail neighbour to its left or right (a cell of a wall)."""
+    fail = grid.cells == FAIL
+    left = np.zeros_like(fail)
+    left[:, 1:] = fail[:, :-1]
+    right = np.zeros_like(fail)
+    right[:, :-1] = fail[:, 1:]
+    return (fail & (left | right)).ravel()
+
+
+def wall_rows(grid: GridMap) -> list[int]:
+    """The rows (0-based, from the bottom) that hold wall cells, bottom first."""
+    return sorted({int(grid.cell_of(int(s))[0]) for s in np.flatnonzero(fail_walls(grid))})
+
+
+def wall_summary(trace: pd.DataFrame, grid: GridMap) -> dict:
+    """Where the fail moves of a recorded ``trace`` (paper numbering, any episodes) end, and how high
+    its episodes get.
+
+    Returns: ``fail_moves`` (steps entering a fail cell), ``into_wall`` and
+    ``into_single`` (of those, into a wall cell / a single fail cell),
+    ``into_wall_row`` ({row: moves into that row's wall cells}), ``episodes``,
+    ``episodes_above`` ({row: episodes that visit a row above that wall's row}),
+    ``highest_row`` (the highest row any episode visits), rows 0-based from the bottom.
+    """
+    world = build_world(grid)
+    walls = fail_walls(grid)
+    rows_of_walls = wall_rows(grid)
+    state = trace["state"].to_numpy() - 1
+    entered = world.next_state[state, trace["action"].to_numpy() - 1]
+    into_fail = world.is_fail[entered]
+    into_wall = into_fail & walls[entered]
+    entered_row = entered // grid.width
+    row = np.maximum(state // grid.width, entered_row)  # the highest row a step touches
+    highest = pd.Series(row).groupby(trace["episode"].to_numpy()).max()
+    return {
+        "fail_moves": int(into_fail.sum()),
+        "into_wall": int(into_wall.sum()),
+        "into_single": int((into_fail & ~into_wall).sum()),
+        "into_wall_row": {r: int((into_wall & (entered_row == r)).sum()) for r in rows_of_walls},
+        "episodes": int(len(highest)),
+        "episodes_above": {r: int((highest > r).sum()) for r in rows_of_walls},
+        "highest_row": int(highest.max()) if len(highest) else -1,
+    }
 
 
 def _box(ax, x, y, w, h, face, edge="#606060", lw=0.8):

@@ -1,11 +1,12 @@
 """Fig. 6: the final greedy path from S with the Q value of each action taken, over the learned values.
 
-:func:`greedy_path` follows the final tables from S with the rule of
-:func:`aql.learners.greedy_run` (argmax of QT = QN + QF over the valid
-actions, ties to the lowest action number; a revisited state is a loop), so
-a run whose greedy run fails still shows where it goes. :func:`value_map`
-gives the max QT and the greedy action of every state. :func:`plot_optimal_path`
-draws one panel per run.
+The path is the protocol's own last greedy run (:attr:`aql.experiment.RunRecord.final_path`,
+ended as :attr:`~aql.experiment.RunRecord.greedy_end` says), laid out one row per
+action by :func:`path_table`; :func:`check_greedy_path` holds it to
+:func:`aql.learners.greedy_path` run again on the final tables with the run's
+Config. :func:`value_map` gives, per state, the value the greedy rule follows
+and its greedy action; :func:`failure_facts` the counts a note on a failed panel
+may state. :func:`plot_optimal_path` draws one panel per run.
 """
 
 from __future__ import annotations
@@ -18,73 +19,116 @@ import pandas as pd
 from matplotlib.colors import SymLogNorm
 
 from ..gridworld import ACTION_MOVES, FAIL, GOAL, GridMap, build_world
+from ..learners import GOAL as OUTCOME_GOAL
+from ..learners import GREEDY_ENDS, greedy_path
 from . import ALGORITHM_STYLE, draw_grid
 
-ENDS = ("goal", "fail", "loop", "cap")
+ENDS = GREEDY_ENDS
+PATH_COLUMNS = ["step", "state", "action", "next_state", "q_normal", "q_fail", "q_total", "p_fail",
+                "ties"]
 
 
-def greedy_path(q_normal: np.ndarray, q_fail: np.ndarray, p_fail: np.ndarray, grid: GridMap,
-                max_steps: int = 1000, values: str = "total", gamma: float = 0.9,
-                goal_reward: float = 100.0) -> tuple[pd.DataFrame, str]:
-    """The greedy run from S over final tables (0-based [state, action]), one row per action.
+def followed_values(q_normal: np.ndarray, q_fail: np.ndarray, config) -> np.ndarray:
+    """The table the greedy run takes its argmax of: QT = QN + QF, or QN (``config.greedy_values``)."""
+    return q_normal + q_fail if config.greedy_values == "total" else q_normal
 
-    Rule of :func:`aql.learners.greedy_run`: in each state the valid action
-    with the largest QT = QN + QF (or QN, ``values='normal'``), ties to the
-    lowest action number; stop on entering a goal or a fail state, on
-    revisiting a state (the rule is deterministic, so it loops) or after
-    ``max_steps`` actions. Returns the path (paper numbering: step, state,
-    action, next_state, q_normal, q_fail, q_total, p_fail, and, when it ends
-    at a goal, k = actions still to take after this one and the converged
-    value goal_reward * gamma**k) and how it ended ('goal', 'fail', 'loop', 'cap').
+
+def greedy_rule(config) -> str:
+    """The greedy rule of ``config`` in words, for a subtitle."""
+    values = "QT = QN + QF" if config.greedy_values == "total" else "QN"
+    ties = "ties to the lowest action number" if config.greedy_ties == "lowest" else "random ties"
+    return f"argmax of {values}, {ties}"
+
+
+def path_table(record, grid: GridMap) -> tuple[pd.DataFrame, str]:
+    """The protocol's last greedy run of ``record`` as one row per action (paper numbering).
+
+    Columns: step, state, action, next_state, q_normal, q_fail, q_total,
+    p_fail of the pair taken, ``ties`` (how many valid actions of the state
+    share the largest followed value) and, when the run ends at a goal, k =
+    actions still to take after this one and the converged value
+    goal_reward * gamma**k. Returns the table and how the run ended ('goal',
+    'fail', 'loop', 'cap'). A greedy run that restarts from S after a fail
+    state (``greedy_on_fail='restart'``) takes its next action from S.
     """
+    config = record.config
     world = build_world(grid)
-    q_total = q_normal + q_fail
-    table = q_total if values == "total" else q_normal
-    s = world.start
-    seen = set()
+    table = followed_values(record.q_normal, record.q_fail, config)
+    states = [int(s) for s in record.final_path]
     rows = []
-    end = "cap"
-    while len(rows) < max_steps:
-        if s in seen:
-            end = "loop"
-            break
-        seen.add(s)
+    for i in range(len(states) - 1):
+        s = states[i] if (i == 0 or not world.is_fail[states[i]]) else world.start
+        s_next = states[i + 1]
+        moves = np.flatnonzero(world.valid[s] & (world.next_state[s] == s_next))
+        if len(moves) != 1:
+            raise ValueError(f"greedy path step {i + 1}: state {s + 1} -> {s_next + 1} is not one move")
+        a = int(moves[0])
         valid = np.flatnonzero(world.valid[s])
-        a = int(valid[np.argmax(table[s, valid])])  # argmax keeps the first: the lowest action
-        s_next = int(world.next_state[s, a])
-        rows.append({"step": len(rows) + 1, "state": s + 1, "action": a + 1, "next_state": s_next + 1,
-                     "q_normal": q_normal[s, a], "q_fail": q_fail[s, a], "q_total": q_total[s, a],
-                     "p_fail": p_fail[s, a]})
-        s = s_next
-        if world.is_goal[s]:
-            end = "goal"
-            break
-        if world.is_fail[s]:
-            end = "fail"
-            break
-    path = pd.DataFrame(rows, columns=["step", "state", "action", "next_state", "q_normal", "q_fail",
-                                       "q_total", "p_fail"])
+        rows.append({"step": i + 1, "state": s + 1, "action": a + 1, "next_state": s_next + 1,
+                     "q_normal": record.q_normal[s, a], "q_fail": record.q_fail[s, a],
+                     "q_total": record.q_normal[s, a] + record.q_fail[s, a],
+                     "p_fail": record.p_fail[s, a],
+                     "ties": int((table[s, valid] == table[s, valid].max()).sum())})
+    path = pd.DataFrame(rows, columns=PATH_COLUMNS)
+    end = GREEDY_ENDS[int(record.greedy_end[-1])]
     if end == "goal":
         path["k"] = len(path) - path["step"]
-        path["converged_q"] = goal_reward * gamma ** path["k"].astype(float)
+        path["converged_q"] = float(world.reward[states[-1]]) * config.gamma ** path["k"].astype(float)
     else:
         path["k"] = np.nan
         path["converged_q"] = np.nan
     return path, end
 
 
-def value_map(q_normal: np.ndarray, q_fail: np.ndarray, grid: GridMap) -> pd.DataFrame:
-    """Per state (paper numbering): max over valid actions of QT, the greedy action, whether all tie."""
+def check_greedy_path(record, grid: GridMap) -> bool:
+    """Hold the recorded last greedy run to :func:`aql.learners.greedy_path` on the final tables.
+
+    With ``greedy_ties='lowest'`` the rule is deterministic, so the states and
+    the end must be the same (raises AssertionError otherwise) and it returns
+    True; with random ties a rerun draws other ties, so it checks nothing and
+    returns False. Either way the recorded length must be the path's when it
+    reached a goal, and the cap (METHOD.md #11) when it did not.
+    """
+    config = record.config
+    end = GREEDY_ENDS[int(record.greedy_end[-1])]
+    actions = len(record.final_path) - 1
+    recorded = int(record.greedy_steps[-1])
+    assert recorded == (actions if end == "goal" else config.greedy_cap), (recorded, actions, end)
+    if config.greedy_ties != "lowest":
+        return False
+    settings = config.settings(accelerated=record.algorithm == "aql")
+    states, again = greedy_path(build_world(grid), record.q_normal, record.q_fail, settings)
+    assert again == end and np.array_equal(states, record.final_path), (again, end)
+    return True
+
+
+def failure_facts(record) -> dict:
+    """What a note on a run whose greedy run fails may state, counted from the run."""
+    return {
+        "training_goals": int((record.outcome == OUTCOME_GOAL).sum()),
+        "episodes": int(len(record.outcome)),
+        "q_normal_zero": int((record.q_normal == 0).sum()),
+        "pairs": int(record.q_normal.size),
+        "q_normal_all_zero": bool((record.q_normal == 0).all()),
+        "blamed": int((record.p_fail > 0).sum()),
+    }
+
+
+def value_map(q_normal: np.ndarray, q_fail: np.ndarray, grid: GridMap, config) -> pd.DataFrame:
+    """Per state (paper numbering): max QT over valid actions, the greedy action of ``config``'s
+    rule (argmax of the followed values, the lowest action number among ties), whether all valid
+    actions tie on the followed values."""
     world = build_world(grid)
     q_total = np.where(world.valid, q_normal + q_fail, -np.inf)
-    best = np.argmax(q_total, axis=1)
-    top = q_total[np.arange(grid.n_states), best]
+    followed = np.where(world.valid, followed_values(q_normal, q_fail, config), -np.inf)
+    best = np.argmax(followed, axis=1)
+    top = followed[np.arange(grid.n_states), best]
     n_valid = world.valid.sum(axis=1)
-    n_top = (q_total == top[:, None]).sum(axis=1)
+    n_top = (followed == top[:, None]).sum(axis=1)
     return pd.DataFrame({
         "state": np.arange(grid.n_states) + 1,
         "kind": [grid.kind(s) for s in range(grid.n_states)],
-        "max_q_total": top,
+        "max_q_total": q_total.max(axis=1),
         "greedy_action": best + 1,
         "all_tie": n_top == n_valid,
     })
@@ -94,13 +138,15 @@ def _fmt(q: float) -> str:
     return f"{q:.0f}" if abs(q) >= 9.95 else f"{q:.1f}"
 
 
-def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 60):
+def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 60,
+                      rule: str = "argmax of QT = QN + QF, ties to the lowest action number"):
     """One map per run: faint max-QT heat map and greedy arrows, the greedy path with QN per action.
 
     ``panels``: dicts with ``title``, ``algorithm`` ('ql' or 'aql', for the
     line style), ``values`` (from :func:`value_map`), ``path`` and ``end``
-    (from :func:`greedy_path`) and ``note`` (a line under the map). A path
+    (from :func:`path_table`) and ``note`` (a line under the map). A path
     that does not reach a goal is drawn for its first ``draw_steps`` actions.
+    ``rule`` names the greedy rule in the subtitle (:func:`greedy_rule`).
     """
     n = len(panels)
     fig, axes = plt.subplots(1, n, figsize=(5.6 * n + 0.6, 7.3), squeeze=False, layout="constrained")
@@ -161,7 +207,7 @@ def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 6
     fig.get_layout_engine().set(rect=(0, 0, 1, 0.94))
     fig.text(0.5, 0.985, "Fig. 6: the final greedy path from S, each cell labelled with QN(s, a) of the "
              "action taken there", ha="center", va="top", fontsize=11)
-    fig.text(0.5, 0.955, "line: the greedy path (argmax QT, ties to the lowest action number); "
+    fig.text(0.5, 0.955, f"line: the greedy path ({rule}); "
              "\u2716 the fail state a failed run enters, \u25cb the state where it starts to loop",
              ha="center", va="top", fontsize=8.5, color="#404040")
     return fig

@@ -110,7 +110,7 @@ ALGORITHM_ROWS = [
     ("Repeat (for each episode)", "Repeat (for each episode)",
      [(R, "for episode in range(", "# eq. (6)")], "tau by (6) at the start of each episode (k = 1 first, #14)"),
     ("", "",
-     [(R, "if st.p_fail_decay < 1.0", "q_fail_table *= tau / tau_before")],
+     [(R, "if st.p_fail_decay < 1.0", "# eq. (2) at the new tau")],
      "not in the pseudo code: QF follows the new tau so that (2) holds at every step (#5); "
      "pF never fades by default (#7)"),
     ("Choose a starting state, s", "Choose a starting state, s",
@@ -156,8 +156,12 @@ ALGORITHM_ROWS = [
     ("Until s is a goal state", "Until s is a goal state",
      [(R, "# until s is a goal state", "break")], ""),
     ("", "",
-     [(R, "fails += 1", "break")],
+     [(R, "if fail:", "break")],
      "not in the pseudo code: a fail state ends the episode too (#3)"),
+    ("", "",
+     [(R, "if steps >= st.max_steps:", "break")],
+     "not in the pseudo code: a safety limit of max_steps steps truncates an episode "
+     "(with max_steps_is_failure, it is a failure, blamed by (4)-(5)) (#9)"),
     ("", "",
      [(R, "= greedy_run(", ")")],
      "not in the pseudo code: the greedy run after each episode (Section IV-B, #10, #11)"),
