@@ -255,6 +255,15 @@ def distance_to_goal(grid: GridMap) -> np.ndarray:
     return distance
 
 
+def wall_cells(grid: GridMap) -> np.ndarray:
+    """Per 0-based state: a fail cell with a fail neighbour to its left or right (part of a wall)."""
+    fail = grid.cells == FAIL
+    beside = np.zeros_like(fail)
+    beside[:, 1:] |= fail[:, :-1]
+    beside[:, :-1] |= fail[:, 1:]
+    return (fail & beside).ravel()
+
+
 def reachable_states(grid: GridMap) -> np.ndarray:
     """Which states an episode can visit: reached from S through cells that are neither F nor G.
 

@@ -404,3 +404,15 @@ def test_reachable_states_stop_at_terminal_cells():
     # behind the goal strip's first cell 395: the other goals, the top-right corner, and
     # fail cell 378, boxed in by fail cells and goal 398
     assert unreachable.tolist() == [378, 396, 397, 398, 399, 400]
+
+
+def test_wall_cells_are_the_three_fail_walls():
+    from aql.gridworld import wall_cells
+
+    grid = load_map()
+    rows = sorted({grid.cell_of(int(s))[0] for s in np.flatnonzero(wall_cells(grid))})
+    assert rows == [4, 10, 18]  # rows from the bottom, as the map file's comments say
+    assert wall_cells(grid).sum() == 15 + 15 + 8
+    # bottom row FF.F: the pair is a wall, the lone F is not; the top row S..G has none
+    assert wall_cells(parse_map("S..G\nFF.F\n", "<pairs>")).tolist() == [
+        True, True, False, False, False, False, False, False]

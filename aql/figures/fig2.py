@@ -3,7 +3,7 @@
 The traces are real: :func:`aql.run` with ``trace_window=(n - 3, n + 1)``
 records every step of those episodes and the pF each pair was given when its
 episode failed. :func:`choose_n` picks the window, :func:`window_episodes`
-summarises it per episode, :func:`plot_traces` draws it. :func:`fail_walls` and
+summarises it per episode, :func:`plot_traces` draws it. :func:`aql.gridworld.wall_cells` and
 :func:`wall_summary` measure, over a run's whole trace, where its fail moves end
 (a cell of a fail wall or a single fail cell) and how far up the map its episodes get.
 """
@@ -20,7 +20,7 @@ from matplotlib.ticker import NullFormatter
 from matplotlib.patches import FancyBboxPatch
 
 from ..equations import trace_length
-from ..gridworld import FAIL, GridMap, build_world
+from ..gridworld import GridMap, build_world, wall_cells
 from . import CELL_COLORS
 
 # The paper's Fig. 2: episodes n-3 .. n+1 end fail, goal, fail, fail, goal.
@@ -85,19 +85,9 @@ def window_episodes(trace: pd.DataFrame, outcomes: Sequence[str], n: int, grid: 
     return pd.DataFrame(rows)
 
 
-def fail_walls(grid: GridMap) -> np.ndarray:
-    """Per 0-based state: a fail cell with a fail neighbour to its left or right (a cell of a wall)."""
-    fail = grid.cells == FAIL
-    left = np.zeros_like(fail)
-    left[:, 1:] = fail[:, :-1]
-    right = np.zeros_like(fail)
-    right[:, :-1] = fail[:, 1:]
-    return (fail & (left | right)).ravel()
-
-
 def wall_rows(grid: GridMap) -> list[int]:
     """The rows (0-based, from the bottom) that hold wall cells, bottom first."""
-    return sorted({int(grid.cell_of(int(s))[0]) for s in np.flatnonzero(fail_walls(grid))})
+    return sorted({int(grid.cell_of(int(s))[0]) for s in np.flatnonzero(wall_cells(grid))})
 
 
 def wall_summary(trace: pd.DataFrame, grid: GridMap) -> dict:
@@ -111,7 +101,7 @@ def wall_summary(trace: pd.DataFrame, grid: GridMap) -> dict:
     ``highest_row`` (the highest row any episode visits), rows 0-based from the bottom.
     """
     world = build_world(grid)
-    walls = fail_walls(grid)
+    walls = wall_cells(grid)
     rows_of_walls = wall_rows(grid)
     state = trace["state"].to_numpy() - 1
     entered = world.next_state[state, trace["action"].to_numpy() - 1]
