@@ -236,7 +236,7 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
             p_fail *= st.p_fail_decay  # METHOD.md #7
             refresh_q_fail(q_fail_table, log_survival, p_fail, tau_blamed, tau, st.q_fail_frozen)
         elif tau != tau_before and not st.q_fail_frozen:
-            q_fail_table[:] = tau * log_survival  # eq. (2) at the new tau, exactly
+            np.multiply(log_survival, tau, q_fail_table)  # eq. (2) at the new tau, exactly
         recording = trace_first <= episode <= trace_last
         s = world.start  # choose a starting state, s
         m = 0  # pairs since the episode began (or since the last failure)
