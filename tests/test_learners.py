@@ -622,7 +622,6 @@ def test_options_blame_replayed(tiny_grid, options, sim):
 
 
 def test_option_reblame_effects(tiny_grid):
-    world = build_world(tiny_grid)
     for reblame in ("max", "noisy_or"):
         record = tiny_run("aql", tiny_grid, seed=1, episodes=40, reblame=reblame)
         for (s, a), rows in record.trace.dropna().groupby(["state", "action"]):

@@ -11,7 +11,6 @@ by orders of magnitude.
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
-import numpy as np
 import pandas as pd
 
 from matplotlib.offsetbox import AnchoredOffsetbox, HPacker, TextArea
