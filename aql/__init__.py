@@ -2,11 +2,11 @@
 
 from . import jit  # noqa: F401  (first: sets numba's cache folder before anything compiles)
 from .config import Config, ConfigError
-from .experiment import ALGORITHMS, PAPER_TRACKED_PAIRS, RunRecord, generators, run, run_seeds
-from .gridworld import GridMap, GridWorldEnv, MapError, build_world, load_map, parse_map
+from .runs.experiment import ALGORITHMS, PAPER_TRACKED_PAIRS, RunRecord, generators, run, run_seeds
+from .world.grid import GridMap, MapError, load_map, parse_map
+from .world.transitions import World, build_world
 
 __all__ = [
-    "ALGORITHMS", "PAPER_TRACKED_PAIRS", "Config", "ConfigError", "GridMap", "GridWorldEnv",
-    "MapError", "RunRecord", "build_world", "generators", "load_map", "parse_map", "run",
-    "run_seeds",
+    "ALGORITHMS", "PAPER_TRACKED_PAIRS", "Config", "ConfigError", "GridMap", "MapError",
+    "RunRecord", "World", "build_world", "generators", "load_map", "parse_map", "run", "run_seeds",
 ]

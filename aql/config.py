@@ -19,8 +19,15 @@ class ConfigError(ValueError):
     """A parameter with a wrong type or out of range; the message names it."""
 
 
-def _param(default, help, question=None, choices=None):
-    return field(default=default, metadata={"help": help, "question": question, "choices": choices})
+BOTH, ACCELERATED_ONLY = ("ql", "aql"), ("aql",)
+
+
+def _param(default, help, question=None, choices=None, algorithms=BOTH):
+    """A field with its help text, the METHOD.md question it answers, its allowed values, and
+    the algorithms it can change (Q-learning never blames a pair, so pF, QF and the options
+    that shape them cannot change its runs)."""
+    return field(default=default, metadata={"help": help, "question": question,
+                                            "choices": choices, "algorithms": algorithms})
 
 
 @dataclass(frozen=True)
@@ -33,9 +40,10 @@ class Config:
     gamma: float = _param(0.9, "discount rate gamma of eq. (1)")
     tau_max: float = _param(200.0, "tau_max of eq. (6), for both algorithms", 18)
     tau_min: float = _param(1.0, "the floor of tau in eq. (6), for both algorithms", 18)
-    c: int = _param(3, "the constant c of eq. (4)")
-    p_min: float = _param(0.1, "pmin of eq. (5), in (0, 1)")
-    p_max: float = _param(0.9, "pmax of eq. (5), in (0, 1), above pmin")
+    c: int = _param(3, "the constant c of eq. (4)", algorithms=ACCELERATED_ONLY)
+    p_min: float = _param(0.1, "pmin of eq. (5), in (0, 1)", algorithms=ACCELERATED_ONLY)
+    p_max: float = _param(0.9, "pmax of eq. (5), in (0, 1), above pmin",
+                          algorithms=ACCELERATED_ONLY)
     greedy_cap: int = _param(1000, "a greedy run is stopped and recorded at this many actions", 11)
 
     # --- open questions (METHOD.md), defaults as stated there ---
@@ -43,22 +51,24 @@ class Config:
         True, "a fail state ends the episode (False: the agent stays in it and goes on)", 3
     )
     q_normal_on_fail: bool = _param(
-        False, "accelerated: also update QN by (1) on the move into a fail state", 4
+        False, "accelerated: also update QN by (1) on the move into a fail state", 4,
+        algorithms=ACCELERATED_ONLY,
     )
     q_fail_tau: str = _param(
         "current", "tau in (2): 'current' (QF follows tau) or 'frozen' (tau at the failure)", 5,
-        ("current", "frozen"),
+        ("current", "frozen"), algorithms=ACCELERATED_ONLY,
     )
     reblame: str = _param(
         "replace", "a pair blamed again: 'replace', 'max', or 'noisy_or' = 1-(1-p_old)(1-p_new)", 6,
-        ("replace", "max", "noisy_or"),
+        ("replace", "max", "noisy_or"), algorithms=ACCELERATED_ONLY,
     )
     p_fail_decay: float = _param(
-        1.0, "pF is multiplied by this after every episode (1 = never fades), in (0, 1]", 7
+        1.0, "pF is multiplied by this after every episode (1 = never fades), in (0, 1]", 7,
+        algorithms=ACCELERATED_ONLY,
     )
     blamed_pairs: str = _param(
         "l+1", "(5) over 'l+1' pairs (m-l..m, reaching pmin) or 'l' pairs (m-l+1..m)", 8,
-        ("l+1", "l"),
+        ("l+1", "l"), algorithms=ACCELERATED_ONLY,
     )
     max_steps: int = _param(
         100_000, "training steps after which an episode is truncated", 9
@@ -68,7 +78,7 @@ class Config:
     )
     greedy_values: str = _param(
         "total", "greedy run follows argmax of 'total' QT (current tau) or 'normal' QN", 10,
-        ("total", "normal"),
+        ("total", "normal"), algorithms=ACCELERATED_ONLY,
     )
     greedy_ties: str = _param(
         "lowest", "greedy ties go to the 'lowest' action number or a 'random' one", 10,
@@ -84,6 +94,21 @@ class Config:
     q_init: float = _param(0.0, "initial QN of every pair (pF starts at 0)", 15)
     bootstrap_valid_only: bool = _param(
         True, "max_a' in (1) runs over the actions valid in s' (False: all four)", 16
+    )
+
+    # --- beyond the paper: a nondeterministic world (its further work) ---
+    slip: float = _param(
+        0.0, "probability that a move slips (0: the paper's deterministic world), in [0, 1)", 19
+    )
+    slip_model: str = _param(
+        "uniform", "how a move slips: 'uniform' (another valid move) or 'perpendicular' "
+        "(FrozenLake's: each perpendicular move with slip/2; off the grid: stays put)", 19,
+        ("uniform", "perpendicular"),
+    )
+    greedy_rollouts: int = _param(
+        1, "greedy runs after each episode; their share reaching a goal and mean length are "
+        "recorded (more than 1 only tells something in a stochastic world or with random ties)",
+        20,
     )
 
     def __post_init__(self):
@@ -125,6 +150,9 @@ class Config:
              f"p_fail_decay must be in (0, 1], got {self.p_fail_decay}")
         need(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")
         need(self.first_k in (0, 1), f"first_k must be 0 or 1, got {self.first_k}")
+        need(0.0 <= self.slip < 1.0, f"slip must be a probability in [0, 1), got {self.slip}")
+        need(self.greedy_rollouts >= 1,
+             f"greedy_rollouts must be >= 1, got {self.greedy_rollouts}")
 
     def replace(self, **changes) -> "Config":
         unknown = sorted(set(changes) - set(self.names()))
@@ -133,6 +161,25 @@ class Config:
                 f"unknown parameter {', '.join(unknown)}; known: {', '.join(self.names())}"
             )
         return dataclasses.replace(self, **changes)
+
+    def canonical(self, algorithm: str) -> "Config":
+        """This config with every option that cannot change ``algorithm``'s runs at its default.
+
+        Two configs with the same canonical form give the same records (tested), so
+        a sweep computes such runs once. Besides the accelerated-only options, the
+        slip model of a world that does not slip is moot.
+        """
+        defaults = Config()
+        changes = {f.name: getattr(defaults, f.name) for f in dataclasses.fields(self)
+                   if algorithm not in f.metadata["algorithms"]}
+        if self.slip == 0.0:
+            changes["slip_model"] = defaults.slip_model
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def algorithms_of(cls, name: str) -> tuple[str, ...]:
+        """The algorithms whose runs the option ``name`` can change."""
+        return next(f.metadata["algorithms"] for f in dataclasses.fields(cls) if f.name == name)
 
     @classmethod
     def names(cls) -> list[str]:
@@ -192,6 +239,7 @@ class Config:
             greedy_restart=self.greedy_on_fail == "restart",
             greedy_cap=self.greedy_cap,
             bootstrap_valid_only=self.bootstrap_valid_only,
+            greedy_rollouts=self.greedy_rollouts,
         )
 
 
@@ -225,3 +273,4 @@ class Settings(NamedTuple):
     greedy_restart: bool
     greedy_cap: int
     bootstrap_valid_only: bool
+    greedy_rollouts: int

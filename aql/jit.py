@@ -17,7 +17,7 @@ from pathlib import Path
 import numba
 
 PACKAGE_DIR = Path(__file__).resolve().parent
-COMPILED_MODULES = ("config", "equations", "gridworld", "learners")
+COMPILED_MODULES = ("config", "learners/equations", "world/transitions", "learners/protocol")
 
 
 def source_fingerprint(modules=COMPILED_MODULES) -> str:

@@ -28,7 +28,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import aql  # noqa: E402
-from aql.gridworld import build_world  # noqa: E402
+from aql.world.transitions import build_world  # noqa: E402
 from tutorial_baseline import run_tutorial  # noqa: E402
 
 
@@ -54,7 +54,7 @@ def main() -> None:
     n_baseline = 1 if args.quick else 2
     grid = aql.load_map()
     cores = os.cpu_count()
-    print(f"machine: {cores} cores; numpy {aql.experiment.np.__version__}; "
+    print(f"machine: {cores} cores; numpy {aql.runs.experiment.np.__version__}; "
           f"python {sys.version.split()[0]}")
 
     print(f"\n1. compiled loop, one core, {n_single} seeds each (whole protocol, compile excluded)")

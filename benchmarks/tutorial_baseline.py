@@ -12,13 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 from aql.config import Config
-from aql.gridworld import World
+from aql.world.transitions import World
 
 
 def run_tutorial(world: World, accelerated: bool, seed: int, config: Config = Config()):
     """Returns (training steps, greedy lengths) of one run of the protocol."""
     rng = np.random.default_rng(seed)
-    n_states, n_actions = world.next_state.shape
+    n_states, n_actions = world.valid.shape
+    next_state = world.intended()  # the paper's world is deterministic
     q_normal = np.zeros((n_states, n_actions))
     p_fail = np.zeros((n_states, n_actions))
     terminal = world.is_goal | world.is_fail
@@ -33,8 +34,8 @@ def run_tutorial(world: World, accelerated: bool, seed: int, config: Config = Co
             q_total = q_normal[s, actions] + tau * np.log1p(-p_fail[s, actions])
             weights = np.exp((q_total - q_total.max()) / tau)
             a = rng.choice(actions, p=weights / weights.sum())
-            s_next = world.next_state[s, a]
-            r = world.reward[s_next]
+            s_next = next_state[s, a]
+            r = world.reward[s, a, 0]
             trace.append((s, a))
             total_steps += 1
             if accelerated and world.is_fail[s_next]:
@@ -58,7 +59,7 @@ def run_tutorial(world: World, accelerated: bool, seed: int, config: Config = Co
             seen.add(s)
             actions = np.flatnonzero(world.valid[s])
             q_total = q_normal[s, actions] + tau * np.log1p(-p_fail[s, actions])
-            s = world.next_state[s, actions[np.argmax(q_total)]]
+            s = next_state[s, actions[np.argmax(q_total)]]
             length += 1
             if world.is_goal[s] or world.is_fail[s]:
                 break

@@ -14,7 +14,7 @@ import pytest
 
 import aql
 from aql import Config, ConfigError
-from aql.analysis import convergence_episode, converged_path_q_sum, per_seed
+from aql.analysis.convergence import convergence_episode, converged_path_q_sum, per_seed
 from aql.cli import main
 from aql.paths import PAPER_MAP, ROOT
 
@@ -340,7 +340,7 @@ def test_per_seed_by_hand():
 
 
 def test_settle_episode_is_the_stable_rule_for_q_values():
-    from aql.analysis import settle_episode
+    from aql.analysis.convergence import settle_episode
 
     values = np.array([
         [0, 50, 99.5, 100, 100],  # within 1% from episode 3

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aql.equations import (
+from aql.learners.equations import (
     boltzmann,
     failure_probability,
     q_fail,

@@ -10,12 +10,11 @@ import pytest
 
 import aql
 from aql import MapError, build_world, load_map, parse_map
-from aql.gridworld import (
+from aql.world.grid import (
     EAST,
     NORTH,
     SOUTH,
     WEST,
-    GridWorldEnv,
     action_index,
     paper_action,
     paper_state,
@@ -109,8 +108,8 @@ def test_paper_map_shortest_path_own_bfs(paper):
 
 
 def test_shortest_path_paper_map(paper):
-    """aql.gridworld.shortest_path: a walk of 33 valid moves from S into a goal, no fail cell."""
-    from aql.gridworld import shortest_path
+    """aql.world.grid.shortest_path: a walk of 33 valid moves from S into a goal, no fail cell."""
+    from aql.world.grid import shortest_path
 
     path = shortest_path(paper)
     assert len(path) == 34 and path[0] == 0 and paper_cell(paper, path[-1] + 1) == "G"
@@ -171,7 +170,7 @@ def mask(*actions):
 
 def test_build_world_masks_3x4(tiny_grid):
     world = build_world(tiny_grid)  # 3 rows x 4 columns, state = row * 4 + col
-    assert world.valid.shape == (12, 4) and world.next_state.shape == (12, 4)
+    assert world.valid.shape == (12, 4) and world.next_state.shape == (12, 4, 1)
     corners = {
         0: mask(EAST, NORTH),  # bottom-left
         3: mask(WEST, NORTH),  # bottom-right
@@ -205,85 +204,44 @@ def test_build_world_paper_map_action_counts(paper):
 
 def test_build_world_next_state(tiny_grid, paper):
     world = build_world(tiny_grid)
+    assert np.array_equal(world.intended(), world.next_state[:, :, 0])
+    assert not world.stochastic and (world.n_outcomes == 1).all() and (world.cum_prob == 1.0).all()
     # interior cell 5 = (row 1, col 1): E 6, W 4, S 1, N 9
-    assert world.next_state[5].tolist() == [6, 4, 1, 9]
+    assert world.intended()[5].tolist() == [6, 4, 1, 9]
     # corner 0: E 1, N 4; invalid moves stay put
-    assert world.next_state[0, EAST] == 1 and world.next_state[0, NORTH] == 4
-    assert world.next_state[0, WEST] == 0 and world.next_state[0, SOUTH] == 0
+    assert world.intended()[0, EAST] == 1 and world.intended()[0, NORTH] == 4
+    assert world.intended()[0, WEST] == 0 and world.intended()[0, SOUTH] == 0
     # corner 11: W 10, S 7
-    assert world.next_state[11, WEST] == 10 and world.next_state[11, SOUTH] == 7
+    assert world.intended()[11, WEST] == 10 and world.intended()[11, SOUTH] == 7
     pw = build_world(paper)
     n = 191  # paper numbering: E n+1, W n-1, S n-20, N n+20
-    assert (pw.next_state[n - 1] + 1).tolist() == [192, 190, 171, 211]
-    assert pw.next_state[394 - 1, EAST] + 1 == 395
+    assert (pw.intended()[n - 1] + 1).tolist() == [192, 190, 171, 211]
+    assert pw.intended()[394 - 1, EAST] + 1 == 395
 
 
 def test_build_world_rewards(tiny_grid, paper):
+    """A move's reward and kind come from the cell it enters: +100 into G, -100 into F, else 0."""
+    from aql.world.transitions import INTO_FAIL, INTO_GOAL, PLAIN
+
     for grid in (tiny_grid, paper):
         world = build_world(grid)
         flat = grid.cells.ravel()
-        assert np.array_equal(world.reward[flat == "G"], np.full((flat == "G").sum(), 100.0))
-        assert np.array_equal(world.reward[flat == "F"], np.full((flat == "F").sum(), -100.0))
-        assert np.all(world.reward[(flat == ".") | (flat == "S")] == 0.0)
+        entered = flat[world.intended()]
+        moved = world.valid
+        expected_reward = np.where(moved & (entered == "G"), 100.0,
+                                   np.where(moved & (entered == "F"), -100.0, 0.0))
+        assert np.array_equal(world.reward[:, :, 0], expected_reward)
+        expected_kind = np.where(moved & (entered == "G"), INTO_GOAL,
+                                 np.where(moved & (entered == "F"), INTO_FAIL, PLAIN))
+        assert np.array_equal(world.kind[:, :, 0], expected_kind)
         assert np.array_equal(world.is_goal, flat == "G")
         assert np.array_equal(world.is_fail, flat == "F")
     world = build_world(tiny_grid)
     assert world.start == 0
-    assert world.reward[11] == 100.0 and world.reward[5] == -100.0 and world.reward[10] == -100.0
+    # state 7 North enters the goal 11; state 1 North enters the fail cell 5
+    assert world.reward[7, NORTH, 0] == 100.0 and world.kind[7, NORTH, 0] == INTO_GOAL
+    assert world.reward[1, NORTH, 0] == -100.0 and world.kind[1, NORTH, 0] == INTO_FAIL
     assert build_world(paper).start == 0
-
-
-# --- GridWorldEnv ------------------------------------------------------------------
-
-def test_env_reset_and_goal(tiny_grid):
-    env = GridWorldEnv(tiny_grid)
-    obs, info = env.reset(seed=1)
-    assert obs == 0
-    assert np.array_equal(info["action_mask"], mask(EAST, NORTH))
-    rewards = []
-    for action in (EAST, EAST, EAST, NORTH):
-        obs, r, terminated, truncated, info = env.step(action)
-        rewards.append(r)
-        assert not terminated and not truncated
-    assert obs == 7
-    assert np.array_equal(info["action_mask"], mask(WEST, SOUTH, NORTH))
-    obs, r, terminated, truncated, info = env.step(NORTH)
-    assert (obs, r, terminated, truncated) == (11, 100.0, True, False)
-    assert rewards == [0.0] * 4
-
-
-def test_env_fail_terminates(tiny_grid):
-    env = GridWorldEnv(tiny_grid)
-    env.reset()
-    obs, r, terminated, truncated, _ = env.step(EAST)
-    assert (obs, r, terminated) == (1, 0.0, False)
-    obs, r, terminated, truncated, _ = env.step(NORTH)
-    assert (obs, r, terminated) == (5, -100.0, True)
-    obs, _ = env.reset()
-    assert obs == 0
-
-
-def test_env_invalid_action_raises(tiny_grid):
-    env = GridWorldEnv(tiny_grid)
-    env.reset()
-    with pytest.raises(ValueError):
-        env.step(WEST)
-    with pytest.raises(ValueError):
-        env.step(SOUTH)
-    assert env.state == 0  # nothing moved
-
-
-def test_env_truncation(tiny_grid):
-    env = GridWorldEnv(tiny_grid, max_episode_steps=2)
-    env.reset()
-    assert env.step(EAST)[3] is False
-    assert env.step(WEST)[3] is True
-
-
-def test_env_default_is_paper_map():
-    env = GridWorldEnv()
-    assert env.grid.cells.shape == (20, 20)
-    assert env.reset()[0] == 0
 
 
 # --- map errors ----------------------------------------------------------------------
@@ -315,8 +273,21 @@ def test_error_unknown_character(tmp_path):
     # line 4, column 2 of the file (comments count)
     with pytest.raises(MapError, match=re.escape(f"{path}:4:2:") + r".*unknown.*'X'"):
         load_map(path)
-    with pytest.raises(MapError, match=r"^m:1:3: unknown cell ' '"):
-        parse_map("S. \n.G.\n", "m")
+    with pytest.raises(MapError, match=r"^m:1:2: a blank inside a row"):
+        parse_map("S .\n.G.\n", "m")
+
+
+def test_map_accepts_a_byte_order_mark_trailing_blanks_and_indented_comments(tmp_path):
+    plain = parse_map("S.\n.G\n", "m")
+    path = tmp_path / "bom.txt"
+    path.write_bytes("\ufeff# written by an editor\r\n   # an indented comment\r\nS.  \r\n.G\t\r\n".encode())
+    loaded = load_map(path)
+    assert np.array_equal(loaded.cells, plain.cells)
+
+
+def test_inline_comment_is_named_as_such():
+    with pytest.raises(MapError, match=r"^m:2:5: a comment after a row of cells"):
+        parse_map("S..\n.G. # the goal row\n", "m")
 
 
 def test_error_blank_line_inside_grid():
@@ -380,7 +351,7 @@ def test_map_error_is_value_error():
 # --- distances and reachability --------------------------------------------------------------
 
 def test_distance_to_goal_matches_bfs_from_every_start():
-    from aql.gridworld import GridMap, distance_to_goal, shortest_path_length
+    from aql.world.grid import GridMap, distance_to_goal, shortest_path_length
 
     grid = load_map()
     distance = distance_to_goal(grid)
@@ -395,7 +366,7 @@ def test_distance_to_goal_matches_bfs_from_every_start():
 
 
 def test_reachable_states_stop_at_terminal_cells():
-    from aql.gridworld import reachable_states
+    from aql.world.grid import reachable_states
 
     grid = parse_map("S.G.\n", "<one row>")
     # S and the free cell are visited, G is entered, the cell behind G cannot be reached
@@ -407,7 +378,7 @@ def test_reachable_states_stop_at_terminal_cells():
 
 
 def test_wall_cells_are_the_three_fail_walls():
-    from aql.gridworld import wall_cells
+    from aql.world.grid import wall_cells
 
     grid = load_map()
     rows = sorted({grid.cell_of(int(s))[0] for s in np.flatnonzero(wall_cells(grid))})

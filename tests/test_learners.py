@@ -11,10 +11,10 @@ import pytest
 
 import aql
 from aql import Config, ConfigError, build_world, parse_map, run, run_seeds
-from aql.gridworld import EAST, NORTH
-from aql.learners import GREEDY_ENDS, GREEDY_GOAL, greedy_path, greedy_run
+from aql.world.grid import EAST, NORTH
+from aql.learners.protocol import GREEDY_ENDS, GREEDY_GOAL, greedy_path, greedy_run
 
-GOAL, FAIL, TRUNCATED = 0, 1, 2  # outcome codes, in the order of aql.learners.OUTCOMES
+GOAL, FAIL, TRUNCATED = 0, 1, 2  # outcome codes, in the order of aql.learners.protocol.OUTCOMES
 TINY_PAIRS = ((1, 1),)  # the paper's tracked pairs (state 394...) do not exist on small maps
 P_MIN, P_MAX, C = 0.1, 0.9, 3
 
@@ -120,8 +120,8 @@ def test_golden_tables(tiny_grid, algorithm, q_normal, p_fail):
 def test_golden_tables_by_hand(tiny_grid):
     """Properties of the golden tables worked out from the equations, not from the code."""
     world = build_world(tiny_grid)
-    into_goal = world.is_goal[world.next_state] & world.valid
-    into_fail = world.is_fail[world.next_state] & world.valid
+    into_goal = world.is_goal[world.intended()] & world.valid
+    into_fail = world.is_fail[world.intended()] & world.valid
     # (7, North) enters G: every update has target 100 + 0, so QN = 100 (1 - 0.1^n) > 0
     assert into_goal[7, NORTH]
     for record, q in (("aql", GOLDEN_AQL_Q_NORMAL), ("ql", GOLDEN_QL_Q_NORMAL)):
@@ -254,7 +254,7 @@ def test_run_seeds_checkpoint(tmp_path, seeds_reference, monkeypatch):
     def refuse(task):
         raise AssertionError(f"chunk recomputed: {task[0]} {task[1]}")
 
-    monkeypatch.setattr(aql.experiment, "_run_chunk", refuse)
+    monkeypatch.setattr(aql.runs.experiment, "_run_chunk", refuse)
     progress.clear()
     second = run_seeds(["ql", "aql"], SEEDS, SEED_CONFIG, workers=1, chunk_size=3,
                        checkpoint_dir=folder, progress=lambda d, t: progress.append((d, t)))
@@ -264,8 +264,8 @@ def test_run_seeds_checkpoint(tmp_path, seeds_reference, monkeypatch):
 
     # a lost chunk is recomputed, alone
     calls = []
-    real = aql.experiment._run_chunk
-    monkeypatch.setattr(aql.experiment, "_run_chunk", lambda task: calls.append(task) or real(task))
+    real = aql.runs.experiment._run_chunk
+    monkeypatch.setattr(aql.runs.experiment, "_run_chunk", lambda task: calls.append(task) or real(task))
     files[0].unlink()
     third = run_seeds(["ql", "aql"], SEEDS, SEED_CONFIG, workers=1, chunk_size=3,
                       checkpoint_dir=folder)
@@ -303,8 +303,8 @@ def test_compiled_equals_interpreted(tmp_path, run_python, record_arrays, record
     code = record_arrays_source + textwrap.dedent(f"""
         import numba.core.config
         assert numba.core.config.DISABLE_JIT
-        import aql, aql.learners
-        assert not hasattr(aql.learners.run_protocol, "py_func")  # plain Python
+        import aql, aql.learners.protocol
+        assert not hasattr(aql.learners.protocol.run_protocol, "py_func")  # plain Python
         arrays = {{}}
         for key, options in {INTERPRETED_CONFIGS!r}.items():
             for algorithm in ("ql", "aql"):
@@ -314,7 +314,7 @@ def test_compiled_equals_interpreted(tmp_path, run_python, record_arrays, record
         np.savez({str(out)!r}, **arrays)
     """)
     run_python(code, {"NUMBA_DISABLE_JIT": "1"})
-    assert hasattr(aql.learners.run_protocol, "py_func")  # compiled here
+    assert hasattr(aql.learners.protocol.run_protocol, "py_func")  # compiled here
     local = {}
     for key, options in INTERPRETED_CONFIGS.items():
         for algorithm in ("ql", "aql"):
@@ -340,7 +340,7 @@ def paper_world():
 
 def check_trace_structure(record, world, first, last):
     trace = record.trace
-    assert list(trace.columns) == ["episode", "step", "state", "action", "p_fail"]
+    assert list(trace.columns) == ["episode", "step", "state", "action", "next_state", "p_fail"]
     assert sorted(set(trace["episode"])) == list(range(first, last + 1))
     for episode, rows in trace.groupby("episode"):
         m = record.train_steps[episode - 1]
@@ -349,7 +349,8 @@ def check_trace_structure(record, world, first, last):
         actions = rows["action"].to_numpy() - 1
         assert states[0] == world.start
         assert np.all(world.valid[states, actions])
-        after = world.next_state[states, actions]
+        after = world.intended()[states, actions]
+        assert np.array_equal(after, rows["next_state"].to_numpy() - 1)  # deterministic
         assert np.array_equal(after[:-1], states[1:])  # one walk
         outcome = record.outcome[episode - 1]
         assert world.is_fail[after[-1]] == (outcome == FAIL)
@@ -424,7 +425,8 @@ def greedy(grid, q_normal, q_fail_table=None, seed=0, **options):
     path = np.empty(st.greedy_cap + 1, dtype=np.int64)
     end, steps, sum_normal, sum_total = greedy_run(
         world, np.asarray(q_normal, dtype=np.float64), q_fail_table, st,
-        np.random.default_rng(seed), np.full(n, -1, dtype=np.int64), 1, np.empty(4), path)
+        np.random.default_rng(seed), np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0]),
+        np.full(n, -1, dtype=np.int64), 1, np.empty(4), path)
     states = path[: steps + 1].tolist()
     states_again, end_name = greedy_path(world, q_normal, q_fail_table, st, seed)
     assert states_again.tolist() == states and end_name == GREEDY_ENDS[end]
@@ -497,7 +499,7 @@ def test_greedy_on_fail_restart():
     assert all(r[0] < 1000 for r in restarted)
     assert any(1 in r[3] for r in restarted)  # went through F and kept counting
     world = build_world(grid)
-    from_start = set(world.next_state[0][world.valid[0]].tolist())  # {1, 3}
+    from_start = set(world.intended()[0][world.valid[0]].tolist())  # {1, 3}
     for steps, _, _, path in restarted:
         assert len(path) == steps + 1 and path[-1] == 2
         for before, after in zip(path, path[1:]):
@@ -505,7 +507,7 @@ def test_greedy_on_fail_restart():
                 # back to S after F and on; S itself is not written into the path
                 assert after in from_start
             else:
-                assert after in world.next_state[before][world.valid[before]]
+                assert after in world.intended()[before][world.valid[before]]
 
 
 @pytest.mark.parametrize("algorithm", ["ql", "aql"])
@@ -528,7 +530,7 @@ def test_greedy_in_runs(tiny_grid, algorithm, shortest, tiny_text):
     for s, s_next in zip(path[:-1], path[1:]):
         values = np.where(world.valid[s], q_total[s], -np.inf)
         a = int(np.argmax(values))  # the first maximum: ties to the lowest action
-        assert world.next_state[s, a] == s_next
+        assert world.intended()[s, a] == s_next
         sum_normal += record.q_normal[s, a]
         sum_total += q_total[s, a]
     assert record.greedy_sum_q_normal[-1] == pytest.approx(sum_normal, rel=1e-12)
@@ -577,7 +579,7 @@ def simulate_p_fail(record, world, reblame="replace", decay=1.0, l_pairs=False,
         for k in rows:
             segment.append(k)
             s, a = trace.at[k, "state"] - 1, trace.at[k, "action"] - 1
-            if world.is_fail[world.next_state[s, a]]:
+            if world.is_fail[world.intended()[s, a]]:
                 blame(segment, tau)
                 segment = []
         if segment and blame_truncated and record.train_steps[episode - 1] >= blame_truncated:
@@ -638,7 +640,7 @@ def test_option_p_fail_decay(tiny_grid):
     base = tiny_run("aql", tiny_grid, seed=1, episodes=40)
     assert not np.array_equal(record.p_fail, base.p_fail)
     world = build_world(tiny_grid)
-    into_fail = world.is_fail[world.next_state] & world.valid
+    into_fail = world.is_fail[world.intended()] & world.valid
     # pF of the moves into F: pmax times 0.5 per episode since their last blame, so <= pmax
     assert np.all(record.p_fail[into_fail] <= P_MAX + 1e-15)
     assert (record.p_fail[into_fail & (record.p_fail > 0)] < P_MAX - 1e-9).any()
@@ -653,7 +655,7 @@ def test_option_fail_ends_episode_false(tiny_grid):
         assert ((record.train_fails > 0) & (record.outcome == GOAL)).any()
         trace = record.trace
         states, actions = trace["state"].to_numpy() - 1, trace["action"].to_numpy() - 1
-        entered = world.next_state[states, actions]
+        entered = world.intended()[states, actions]
         fail_rows = np.flatnonzero(world.is_fail[entered])
         assert len(fail_rows) == record.train_fails.sum()
         for k in fail_rows:  # the agent stays: the next step leaves from the fail cell
@@ -665,7 +667,7 @@ def test_option_fail_ends_episode_false(tiny_grid):
 
 def test_option_q_normal_on_fail(tiny_grid):
     world = build_world(tiny_grid)
-    into_fail = world.is_fail[world.next_state] & world.valid
+    into_fail = world.is_fail[world.intended()] & world.valid
     on = tiny_run("aql", tiny_grid, seed=1, episodes=40, q_normal_on_fail=True)
     off = tiny_run("aql", tiny_grid, seed=1, episodes=40)
     assert np.all(off.q_normal[into_fail] == 0.0) and np.all(off.updates[into_fail] == 0)
@@ -720,8 +722,8 @@ def test_option_q_init_by_hand(tiny_grid):
     """QN starts at q_init: a move into G or F (terminal, bootstrap 0) after n updates of
     eq. (1) with alpha = 0.9 is r + (q_init - r) 0.1^n; a pair never updated keeps q_init."""
     world = build_world(tiny_grid)
-    into_goal = world.is_goal[world.next_state] & world.valid
-    into_fail = world.is_fail[world.next_state] & world.valid
+    into_goal = world.is_goal[world.intended()] & world.valid
+    into_fail = world.is_fail[world.intended()] & world.valid
     record = tiny_run("ql", tiny_grid, seed=0, episodes=30, trace=False, q_init=5.0)
     assert np.all(record.q_normal[record.updates == 0] == 5.0)
     checked = 0
@@ -744,7 +746,7 @@ def test_option_bootstrap_valid_only(tiny_grid):
     assert np.all(b.q_normal[~world.valid] == 200.0) and np.all(a.q_normal[~world.valid] == 200.0)
     # a move into a non-terminal cell with an invalid action (an edge cell): with all four
     # actions in the max, every target is >= 0 + 0.9 * 200 = 180, so QN never drops below 180
-    nxt = world.next_state
+    nxt = world.intended()
     terminal = world.is_goal | world.is_fail
     into_edge = world.valid & ~terminal[nxt] & ~world.valid[nxt].all(axis=2)
     assert np.all(b.q_normal[into_edge & (b.updates > 0)] >= 180.0 - 1e-9)
@@ -768,7 +770,7 @@ def test_option_greedy_values_normal_in_runs(tiny_grid):
     path = record.final_path
     for s, s_next in zip(path[:-1], path[1:]):
         a = int(np.argmax(np.where(world.valid[s], record.q_normal[s], -np.inf)))
-        assert world.next_state[s, a] == s_next
+        assert world.intended()[s, a] == s_next
 
 
 @pytest.mark.parametrize("options", [
@@ -807,7 +809,7 @@ def test_greedy_options_do_not_touch_training(tiny_grid, options):
 @pytest.mark.parametrize("options", [{}, {"q_fail_tau": "frozen"}, {"p_fail_decay": 0.9}])
 def test_q_fail_is_eq2_exactly_at_the_last_tau(options):
     """QF after the run is tau * ln(1 - pF) bit for bit, with the tau eq. (2) uses under each reading."""
-    from aql.equations import q_fail
+    from aql.learners.equations import q_fail
 
     record = run("aql", 3, Config(episodes=60, **options))
     tau = record.tau[-1]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.colors import ListedColormap
 
-from ..gridworld import FAIL, FREE, GOAL, START, GridMap
+from ..world.grid import FAIL, FREE, GOAL, START, GridMap
 
 ALGORITHM_STYLE = {
     "ql": {"label": "Q-learning", "color": "#1f4e99", "linestyle": "-"},

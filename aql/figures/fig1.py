@@ -24,32 +24,32 @@ ROWS = (10.55, 8.55, 6.85, 5.15, 3.45, 1.55)
 _BOXES = [
     ("environment", "Environment: the 20 x 20 grid world",
      r"reward $r$: $+100$ goal, $-100$ fail, $0$ otherwise", "",
-     "aql.gridworld.step", MID, ROWS[0], 5.6, 1.15, "box", "#e8f1fb"),
+     "aql.world.transitions.step", MID, ROWS[0], 5.6, 1.15, "box", "#e8f1fb"),
     ("fail_test", "s' a fail state?", "", "",
-     "aql.gridworld.World.is_fail", MID, ROWS[1], 3.0, 1.45, "diamond", "#fff4d6"),
+     "aql.world.transitions.World.is_fail", MID, ROWS[1], 3.0, 1.45, "diamond", "#fff4d6"),
     ("trace", "Trace of the episode (the memory)",
      r"last $2c+1$ pairs $(s_i, a_i)$, $m$ = its length", "",
-     "aql.learners.run_protocol", LEFT, ROWS[1], 4.4, 1.15, "box", "#fdecea"),
+     "aql.learners.protocol.run_protocol", LEFT, ROWS[1], 4.4, 1.15, "box", "#fdecea"),
     ("trace_length", "Length l by eq. (4)",
      r"$l = 2c$ if $m > 2c$; $c+1$ if $m > c+1$; else $\min(c-1, m-1)$", "(4)",
-     "aql.equations.trace_length", LEFT, ROWS[2], 4.4, 1.15, "box", "#fdecea"),
+     "aql.learners.equations.trace_length", LEFT, ROWS[2], 4.4, 1.15, "box", "#fdecea"),
     ("failure_probability", "pF from m - l to m by eq. (5)",
      r"$p_{F,i} = p_{min}\,\exp(\ln(p_{max}/p_{min})\,(i-(m-l))/l)$", "(5)",
-     "aql.equations.failure_probability", LEFT, ROWS[3], 4.4, 1.15, "box", "#fdecea"),
+     "aql.learners.equations.failure_probability", LEFT, ROWS[3], 4.4, 1.15, "box", "#fdecea"),
     ("q_fail", "Fail value QF by eq. (2)",
      r"$Q_F(s,a) = \tau\,\ln(1 - p_F(s,a))$", "(2)",
-     "aql.equations.q_fail", LEFT, ROWS[4], 4.4, 1.15, "box", "#fdecea"),
+     "aql.learners.equations.q_fail", LEFT, ROWS[4], 4.4, 1.15, "box", "#fdecea"),
     ("q_normal", "Normal value QN by eq. (1)",
      r"$Q_N(s,a) \leftarrow Q_N + \alpha\,(r + \gamma\,\mathrm{max}_{a'}\,Q_N(s',a') - Q_N)$", "(1)",
-     "aql.equations.q_learning_target; aql.equations.q_learning_update",
+     "aql.learners.equations.q_learning_target; aql.learners.equations.q_learning_update",
      RIGHT, ROWS[1], 4.7, 1.15, "box", "#e9f7ef"),
     ("q_total", "Total value, in eq. (3)", r"$Q_T = Q_N + Q_F$", "(3)",
-     "aql.learners.total_values", MID, ROWS[4], 3.4, 1.15, "box", "#f2f2f2"),
+     "aql.learners.protocol.total_values", MID, ROWS[4], 3.4, 1.15, "box", "#f2f2f2"),
     ("temperature", "Temperature by eq. (6)", r"$\tau = \max(\tau_{max} - k,\ \tau_{min})$", "(6)",
-     "aql.equations.temperature", LEFT, ROWS[5], 4.4, 1.15, "box", "#f2f2f2"),
+     "aql.learners.equations.temperature", LEFT, ROWS[5], 4.4, 1.15, "box", "#f2f2f2"),
     ("boltzmann", "Boltzmann action choice, eq. (3)",
      r"$p(s,a) = e^{Q_T(s,a)/\tau}\ /\ \Sigma_{a'}\, e^{Q_T(s,a')/\tau}$", "(3)",
-     "aql.equations.boltzmann; aql.learners.sample_action", MID, ROWS[5], 4.6, 1.15, "box",
+     "aql.learners.equations.boltzmann; aql.learners.protocol.sample_action", MID, ROWS[5], 4.6, 1.15, "box",
      "#f2f2f2"),
 ]
 BOX_COLUMNS = ["key", "title", "formula", "equation", "function", "x", "y", "w", "h", "shape",
@@ -76,7 +76,7 @@ ARROW_COLUMNS = ["source", "source_side", "target", "target_side", "route", "lan
                  "label_x", "label_y", "label_ha"]
 
 # The box drawn around the fail branch, and the function that carries it out.
-GROUPS = [("aql.learners.blame_trace", "fail branch of Table II",
+GROUPS = [("aql.learners.protocol.blame_trace", "fail branch of Table II",
            ("trace_length", "failure_probability", "q_fail"))]
 
 
@@ -89,7 +89,7 @@ def diagram_arrows() -> pd.DataFrame:
 
 
 def resolve(dotted: str):
-    """The object a dotted name like ``aql.equations.q_fail`` names; AttributeError if gone."""
+    """The object a dotted name like ``aql.learners.equations.q_fail`` names; AttributeError if gone."""
     parts = dotted.split(".")
     for split in range(len(parts), 0, -1):
         try:

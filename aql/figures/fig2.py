@@ -3,7 +3,7 @@
 The traces are real: :func:`aql.run` with ``trace_window=(n - 3, n + 1)``
 records every step of those episodes and the pF each pair was given when its
 episode failed. :func:`choose_n` picks the window, :func:`window_episodes`
-summarises it per episode, :func:`plot_traces` draws it. :func:`aql.gridworld.wall_cells` and
+summarises it per episode, :func:`plot_traces` draws it. :func:`aql.world.grid.wall_cells` and
 :func:`wall_summary` measure, over a run's whole trace, where its fail moves end
 (a cell of a fail wall or a single fail cell) and how far up the map its episodes get.
 """
@@ -19,8 +19,9 @@ from matplotlib.colors import LogNorm
 from matplotlib.ticker import NullFormatter
 from matplotlib.patches import FancyBboxPatch
 
-from ..equations import trace_length
-from ..gridworld import GridMap, build_world, wall_cells
+from ..learners.equations import trace_length
+from ..world.grid import GridMap, wall_cells
+from ..world.transitions import build_world
 from . import CELL_COLORS
 
 # The paper's Fig. 2: episodes n-3 .. n+1 end fail, goal, fail, fail, goal.
@@ -61,7 +62,6 @@ def window_episodes(trace: pd.DataFrame, outcomes: Sequence[str], n: int, grid: 
     pair entered), blamed (pairs given a pF),
     first_blamed / last_blamed (their 1-based positions i in the episode).
     """
-    world = build_world(grid)
     rows = []
     for offset in OFFSETS:
         episode = n + offset
@@ -69,7 +69,7 @@ def window_episodes(trace: pd.DataFrame, outcomes: Sequence[str], n: int, grid: 
         if steps.empty:
             raise ValueError(f"episode {episode} is not in the trace")
         last = steps.iloc[-1]
-        end_state = int(world.next_state[int(last["state"]) - 1, int(last["action"]) - 1]) + 1
+        end_state = int(last["next_state"])
         blamed = steps[steps["p_fail"].notna()]
         rows.append({
             "episode": episode,
@@ -104,7 +104,7 @@ def wall_summary(trace: pd.DataFrame, grid: GridMap) -> dict:
     walls = wall_cells(grid)
     rows_of_walls = wall_rows(grid)
     state = trace["state"].to_numpy() - 1
-    entered = world.next_state[state, trace["action"].to_numpy() - 1]
+    entered = trace["next_state"].to_numpy() - 1
     into_fail = world.is_fail[entered]
     into_wall = into_fail & walls[entered]
     entered_row = entered // grid.width

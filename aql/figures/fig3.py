@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from ..analysis import PAPER
-from ..gridworld import FAIL, FREE, GOAL, START, GridMap, reachable_states, shortest_path, shortest_path_length
+from ..analysis.convergence import PAPER
+from ..world.grid import FAIL, FREE, GOAL, START, GridMap, reachable_states, shortest_path, shortest_path_length
 from ..paths import ROOT
 from . import draw_grid
 

@@ -98,7 +98,7 @@ def plot_learning_curve(
     greedy run reached a goal). ``example``: one row per (variant, episode)
     with ``greedy_steps`` of the example seed. Variants are 'ql', 'aql'
     (the paper's two curves) and optionally 'aql_qnof'. ``paper`` is
-    :data:`aql.analysis.PAPER`. ``example_notes`` maps a variant to a short
+    :data:`aql.analysis.convergence.PAPER`. ``example_notes`` maps a variant to a short
     text written beside its curve in (a), e.g. our convergence episode.
     """
     variants = [v for v in STYLES if v in set(curves["variant"])]

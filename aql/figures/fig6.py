@@ -1,9 +1,9 @@
 """Fig. 6: the final greedy path from S with the Q value of each action taken, over the learned values.
 
-The path is the protocol's own last greedy run (:attr:`aql.experiment.RunRecord.final_path`,
-ended as :attr:`~aql.experiment.RunRecord.greedy_end` says), laid out one row per
+The path is the protocol's own last greedy run (:attr:`aql.runs.experiment.RunRecord.final_path`,
+ended as :attr:`~aql.runs.experiment.RunRecord.greedy_end` says), laid out one row per
 action by :func:`path_table`; :func:`check_greedy_path` holds it to
-:func:`aql.learners.greedy_path` run again on the final tables with the run's
+:func:`aql.learners.protocol.greedy_path` run again on the final tables with the run's
 Config. :func:`value_map` gives, per state, the value the greedy rule follows
 and its greedy action; :func:`failure_facts` the counts a note on a failed panel
 may state. :func:`plot_optimal_path` draws one panel per run.
@@ -18,9 +18,10 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import SymLogNorm
 
-from ..gridworld import ACTION_MOVES, FAIL, GOAL, GridMap, build_world
-from ..learners import GOAL as OUTCOME_GOAL
-from ..learners import GREEDY_ENDS, greedy_path
+from ..world.grid import ACTION_MOVES, FAIL, GOAL, REWARD_GOAL, GridMap
+from ..world.transitions import build_world
+from ..learners.protocol import GOAL as OUTCOME_GOAL
+from ..learners.protocol import GREEDY_ENDS, greedy_path
 from . import ALGORITHM_STYLE, draw_grid
 
 ENDS = GREEDY_ENDS
@@ -59,7 +60,7 @@ def path_table(record, grid: GridMap) -> tuple[pd.DataFrame, str]:
     for i in range(len(states) - 1):
         s = states[i] if (i == 0 or not world.is_fail[states[i]]) else world.start
         s_next = states[i + 1]
-        moves = np.flatnonzero(world.valid[s] & (world.next_state[s] == s_next))
+        moves = np.flatnonzero(world.valid[s] & (world.intended()[s] == s_next))
         if len(moves) != 1:
             raise ValueError(f"greedy path step {i + 1}: state {s + 1} -> {s_next + 1} is not one move")
         a = int(moves[0])
@@ -73,7 +74,7 @@ def path_table(record, grid: GridMap) -> tuple[pd.DataFrame, str]:
     end = GREEDY_ENDS[int(record.greedy_end[-1])]
     if end == "goal":
         path["k"] = len(path) - path["step"]
-        path["converged_q"] = float(world.reward[states[-1]]) * config.gamma ** path["k"].astype(float)
+        path["converged_q"] = REWARD_GOAL * config.gamma ** path["k"].astype(float)
     else:
         path["k"] = np.nan
         path["converged_q"] = np.nan
@@ -81,7 +82,7 @@ def path_table(record, grid: GridMap) -> tuple[pd.DataFrame, str]:
 
 
 def check_greedy_path(record, grid: GridMap) -> bool:
-    """Hold the recorded last greedy run to :func:`aql.learners.greedy_path` on the final tables.
+    """Hold the recorded last greedy run to :func:`aql.learners.protocol.greedy_path` on the final tables.
 
     With ``greedy_ties='lowest'`` the rule is deterministic, so the states and
     the end must be the same (raises AssertionError otherwise) and it returns

@@ -2,12 +2,12 @@
 
 The code column is pulled from the source at run time (:func:`inspect.getsourcelines`
 of the compiled functions' ``py_func``), located by markers: comments that
-are already in :func:`aql.learners.run_protocol` and code substrings. A
+are already in :func:`aql.learners.protocol.run_protocol` and code substrings. A
 marker that is missing, or no longer unique, raises :class:`MarkerError`
 naming it, so a notebook breaks rather than shows a stale table.
 
 Also here: the equations of METHOD.md beside their functions in
-:mod:`aql.equations`, the open questions of METHOD.md joined with
+:mod:`aql.learners.equations`, the open questions of METHOD.md joined with
 :meth:`aql.Config.describe`, the call graph of the loop, the plot of the
 eq. (5) ramps and eq. (2), and a small HTML renderer for all of them.
 """
@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from .. import equations, learners
+from ..learners import equations, protocol as learners
 from ..config import Config
 from ..paths import ROOT
 from . import ALGORITHM_STYLE
@@ -72,7 +72,7 @@ def _find(lines: list[str], marker: str, function_name: str, after: int = 0, uni
 @dataclass(frozen=True)
 class Snippet:
     function: str  # e.g. "run_protocol"
-    file: str  # e.g. "aql/learners.py"
+    file: str  # e.g. "aql/learners/protocol.py"
     first: int  # line numbers in the file, inclusive
     last: int
     code: str  # dedented
@@ -136,21 +136,21 @@ ALGORITHM_ROWS = [
     ("", "Calculate length, l, using (4) to be discounted in QF",
      [(R, "# l by (4), pF from m - l to m by (5), QF by (2)", "record_offset)"),
       (B, "l = trace_length(m, st.c)", None)],
-     "eq. (4): aql.equations.trace_length"),
+     "eq. (4): aql.learners.equations.trace_length"),
     ("", "Assign failure probability, pF, from m - l to m using (5)",
      [(B, "first = m - l", "p_fail[s, a] = p_new")],
-     "eq. (5): aql.equations.failure_probability; l + 1 pairs m-l..m (#8); "
+     "eq. (5): aql.learners.equations.failure_probability; l + 1 pairs m-l..m (#8); "
      "a pair blamed again takes the new pF (#6)"),
     ("", "Update QF using (2)",
      [(B, "q_fail_table[s, a] = q_fail(p_new, tau)", None)],
-     "eq. (2): aql.equations.q_fail, at the current tau (#5)"),
+     "eq. (2): aql.learners.equations.q_fail, at the current tau (#5)"),
     ("", "Else",
      [(R, "if not (st.accelerated and fail)", None)],
      "QN is not updated on the move into a fail state unless q_normal_on_fail (#4)"),
     ("Q(s, a) <- Q(s, a) + alpha(r + gamma max_a' Q(s', a') - Q(s, a))",
      "QN(s, a) <- QN(s, a) + alpha(r + gamma max_a' QN(s', a') - QN(s, a))",
      [(R, "# eq. (1)", "st.alpha)")],
-     "eq. (1): aql.equations.q_learning_target / q_learning_update; max over the actions "
+     "eq. (1): aql.learners.equations.q_learning_target / q_learning_update; max over the actions "
      "valid in s' (#16)"),
     ("s <- s'", "s <- s'", [(R, "# s <- s'", None)], ""),
     ("Until s is a goal state", "Until s is a goal state",
@@ -226,7 +226,7 @@ def return_lines(function) -> str:
 
 
 def callers(name: str) -> list[str]:
-    """The loop functions of aql.learners whose source calls ``name(``."""
+    """The loop functions of aql.learners.protocol whose source calls ``name(``."""
     pattern = re.compile(rf"(?<![\w.]){re.escape(name)}\(")
     found = []
     for loop in LOOP_FUNCTIONS:
@@ -237,19 +237,19 @@ def callers(name: str) -> list[str]:
 
 
 def equation_table() -> pd.DataFrame:
-    """Each equation of METHOD.md beside its function(s) in aql.equations and who calls them."""
+    """Each equation of METHOD.md beside its function(s) in aql.learners.equations and who calls them."""
     text = method_equations()
     rows = []
     for number, names in EQUATION_FUNCTIONS.items():
         for name in names:
             function = getattr(equations, name, None)
             if function is None:
-                raise MarkerError(f"aql.equations.{name} (eq. ({number})) does not exist")
+                raise MarkerError(f"aql.learners.equations.{name} (eq. ({number})) does not exist")
             lines, start, file = source_lines(function)
             rows.append({
                 "equation": number,
                 "method_md": text[number],
-                "function": f"aql.equations.{name}",
+                "function": f"aql.learners.equations.{name}",
                 "where": f"{file}:{start + next(i for i, t in enumerate(lines) if t.lstrip().startswith('def '))}",
                 "returns": return_lines(function),
                 "called_by": ", ".join(callers(name)) or "(none)",

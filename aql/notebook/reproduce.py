@@ -31,8 +31,8 @@ import nbformat
 import papermill
 import yaml
 
-from .notebook import PROGRESS_FILE_VARIABLE
-from .paths import NOTEBOOKS_DIR, ROOT
+from . import PROGRESS_FILE_VARIABLE
+from ..paths import NOTEBOOKS_DIR, ROOT
 
 FAILED_DIR = ROOT / "build" / "failed"
 KEPT_PAPERMILL_KEYS = ("parameters", "default_parameters")

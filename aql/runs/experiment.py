@@ -2,8 +2,9 @@
 
 Seeds. Run ``seed`` of root seed ``root_seed`` draws from
 ``SeedSequence(root_seed, spawn_key=(seed,))``, the ``seed``-th child that
-``SeedSequence(root_seed).spawn`` would give; it spawns two streams, one for
-training (eq. (3)) and one for the greedy runs' random ties. A run therefore
+``SeedSequence(root_seed).spawn`` would give; it spawns three streams, one for
+training (eq. (3) and the world's slips), one for the greedy runs' random
+ties and one for the greedy runs' slips. A run therefore
 depends on (root seed, seed, config, map) alone: not on which process ran
 it, nor on what ran before it. Both algorithms get the same streams for the
 same seed.
@@ -23,16 +24,11 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-from .config import Config, ConfigError
-from .gridworld import (
-    GridMap,
-    action_index,
-    build_world,
-    load_map,
-    state_index,
-)
-from .jit import COMPILED_MODULES, source_fingerprint
-from .learners import GREEDY_ENDS, OUTCOMES, run_protocol
+from ..config import Config, ConfigError
+from ..jit import COMPILED_MODULES, source_fingerprint
+from ..learners.protocol import GREEDY_ENDS, OUTCOMES, run_protocol
+from ..world.grid import GridMap, action_index, load_map, state_index
+from ..world.transitions import build_world
 
 ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}
 DEFAULT_ROOT_SEED = 2008
@@ -41,13 +37,16 @@ PAPER_TRACKED_PAIRS = ((394, 1), (394, 2), (191, 4), (67, 1))
 
 
 def generators(seed: int, root_seed: int = DEFAULT_ROOT_SEED):
-    """The training and greedy-tie generators of run ``seed`` (see the module docstring)."""
+    """The training, greedy-tie and greedy-slip generators of run ``seed`` (module docstring).
+
+    The first two are the children 0 and 1 of the run's sequence whatever
+    follows, so adding the third changed no deterministic run.
+    """
     for name, value in (("seed", seed), ("root seed", root_seed)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
             raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
     sequence = np.random.SeedSequence(int(root_seed), spawn_key=(int(seed),))
-    train, greedy = sequence.spawn(2)
-    return np.random.default_rng(train), np.random.default_rng(greedy)
+    return tuple(np.random.default_rng(child) for child in sequence.spawn(3))
 
 
 def check_algorithm(algorithm: str) -> str:
@@ -95,6 +94,8 @@ class RunRecord:
     greedy_end: np.ndarray  # codes into GREEDY_ENDS: goal, fail, loop, cap
     greedy_sum_q_normal: np.ndarray
     greedy_sum_q_total: np.ndarray
+    greedy_success: np.ndarray  # share of the episode's greedy runs reaching a goal
+    greedy_mean_steps: np.ndarray  # their mean length (NaN if none did)
     tracked_q: np.ndarray  # [episode, pair] QN after each episode
     tracked_updates: np.ndarray  # [episode, pair] eq. (1) updates so far
     q_normal: np.ndarray  # final QN [state, action]
@@ -120,6 +121,8 @@ class RunRecord:
             "greedy_end": np.array(GREEDY_ENDS, dtype=object)[self.greedy_end],
             "greedy_sum_q_normal": self.greedy_sum_q_normal,
             "greedy_sum_q_total": self.greedy_sum_q_total,
+            "greedy_success": self.greedy_success,
+            "greedy_mean_steps": self.greedy_mean_steps,
         }
         for j, pair in enumerate(self.tracked_pairs):
             columns[pair_column("q", pair)] = self.tracked_q[:, j]
@@ -152,7 +155,7 @@ def run(
     check_algorithm(algorithm)
     config = config if config is not None else Config()
     grid = grid if grid is not None else load_map()
-    world = build_world(grid)
+    world = build_world(grid, config.slip, config.slip_model)
     tracked_pairs = resolve_tracked(tracked_pairs, grid)
     states, actions = tracked_indices(tracked_pairs, grid)
     first, last = trace_window if trace_window is not None else (0, -1)
@@ -161,14 +164,14 @@ def run(
             f"trace_window must satisfy 1 <= first <= last <= episodes ({config.episodes}), "
             f"got {trace_window}"
         )
-    rng, greedy_rng = generators(seed, root_seed)
+    rng, tie_rng, move_rng = generators(seed, root_seed)
     out = run_protocol(
-        world, config.settings(accelerated=algorithm == "aql"), rng, greedy_rng,
+        world, config.settings(accelerated=algorithm == "aql"), rng, tie_rng, move_rng,
         states, actions, int(first), int(last), int(trace_capacity) if trace_window else 0,
     )
-    (train_steps, train_fails, outcome, tau, greedy_steps, greedy_end, g_normal, g_total, tracked_q,
-     tracked_updates, q_normal, p_fail, q_fail, updates, path, t_episode, t_step, t_state, t_action,
-     t_p_fail, overflow) = out
+    (train_steps, train_fails, outcome, tau, greedy_steps, greedy_end, g_normal, g_total,
+     g_success, g_mean_steps, tracked_q, tracked_updates, q_normal, p_fail, q_fail, updates, path,
+     t_episode, t_step, t_state, t_action, t_next, t_p_fail, overflow) = out
     trace = None
     if trace_window is not None:
         trace = pd.DataFrame({
@@ -176,11 +179,13 @@ def run(
             "step": t_step,
             "state": t_state + 1,  # the paper's numbering
             "action": t_action + 1,
+            "next_state": t_next + 1,
             "p_fail": t_p_fail,
         })
     return RunRecord(
         algorithm, int(seed), int(root_seed), config, tracked_pairs, train_steps, train_fails,
-        outcome, tau, greedy_steps, greedy_end, g_normal, g_total, tracked_q, tracked_updates, q_normal,
+        outcome, tau, greedy_steps, greedy_end, g_normal, g_total, g_success, g_mean_steps,
+        tracked_q, tracked_updates, q_normal,
         p_fail, q_fail, updates, path, trace, bool(overflow),
     )
 
@@ -197,7 +202,7 @@ def _run_chunk(args) -> pd.DataFrame:
 def _chunk_key(algorithm, seeds, config, grid, root_seed, tracked_pairs) -> str:
     blob = json.dumps(
         [algorithm, list(map(int, seeds)), asdict(config), grid.to_text(), int(root_seed),
-         [list(p) for p in tracked_pairs], source_fingerprint(COMPILED_MODULES + ("experiment",))],
+         [list(p) for p in tracked_pairs], source_fingerprint(COMPILED_MODULES + ("runs/experiment",))],
         sort_keys=True,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -286,7 +291,7 @@ def run_seeds(
 
 def warm_up() -> None:
     """Compile the loop (or load it from numba's cache) with a one-episode run."""
-    from .gridworld import parse_map
+    from ..world.grid import parse_map
 
     tiny = parse_map("SG\n", "<warm-up>")
     run("aql", 0, Config(episodes=1), tiny, tracked_pairs=((1, 1),))

@@ -6,8 +6,8 @@ both algorithms: with ``accelerated`` off, no pair is ever blamed, every
 ``pF`` stays 0, so ``QT = QN`` and the loop is Table I. With it on, a move
 into a fail state takes the fail branch of Table II instead of eq. (1).
 
-Everything random comes from the two generators passed in, so a seed
-decides a run entirely (:func:`aql.experiment.generators`).
+Everything random comes from the three generators passed in, so a seed
+decides a run entirely (:func:`aql.runs.experiment.generators`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .config import REBLAME_MAX, REBLAME_NOISY_OR
+from ..config import REBLAME_MAX, REBLAME_NOISY_OR
+from ..world.transitions import INTO_FAIL, INTO_GOAL, step
 from .equations import (
     boltzmann,
     failure_probability,
@@ -27,7 +28,6 @@ from .equations import (
     temperature,
     trace_length,
 )
-from .gridworld import step
 
 GOAL, FAIL, TRUNCATED = 0, 1, 2
 OUTCOMES = ("goal", "fail", "truncated")  # how a training episode ended
@@ -114,26 +114,29 @@ def blame_trace(p_fail, q_fail_table, log_survival, tau_blamed, trace_states, tr
 
 
 @njit(cache=True, error_model="numpy")
-def greedy_run(world, q_normal, q_fail_table, st, rng, stamp, stamp_id, q_total, path):
-    """The greedy run after an episode (Section IV-B): the randomness of (3) removed.
+def greedy_run(world, q_normal, q_fail_table, st, tie_rng, move_rng, stamp, stamp_id, q_total,
+               path):
+    """One greedy run from S (Section IV-B): the randomness of (3) removed.
 
-    Follows argmax of QT = QN + QF at the current tau (or of QN, METHOD.md #10)
-    from S. Returns ``(end, actions, sum of QN, sum of QT)``, ``end`` one of
+    Follows argmax of QT = QN + QF at the current tau (or of QN, METHOD.md #10).
+    Returns ``(end, actions, sum of QN, sum of QT)``, ``end`` one of
     GREEDY_ENDS; the protocol records a run that does not end at a goal as
     ``greedy_cap`` (METHOD.md #11). ``path[0..actions]`` holds the states
-    visited. With lowest-number ties the run is deterministic (``step`` is), so
-    revisiting a state means it loops: it stops there. For the same reason a
-    restart from S after a fail state (``greedy_on_fail='restart'``) would only
-    retrace the same path, and is a loop at once.
+    visited. Random ties draw from ``tie_rng``, slips from ``move_rng``. In a
+    deterministic world with lowest-number ties the run is deterministic, so
+    revisiting a state means it loops: it stops there (and a restart from S
+    after a fail state, ``greedy_on_fail='restart'``, would only retrace the
+    same path, so it is a loop at once). In a stochastic world a revisit is
+    no loop: the run goes on to a goal, a fail state or the cap.
     """
     s = world.start
     steps = 0
     sum_normal = 0.0
     sum_total = 0.0
-    deterministic = not st.greedy_random_ties
+    detect_loops = not st.greedy_random_ties and not world.stochastic
     path[0] = s
     while steps < st.greedy_cap:
-        if deterministic:
+        if detect_loops:
             if stamp[s] == stamp_id:
                 return GREEDY_LOOP, steps, sum_normal, sum_total
             stamp[s] = stamp_id
@@ -149,16 +152,18 @@ def greedy_run(world, q_normal, q_fail_table, st, rng, stamp, stamp_id, q_total,
                 best, best_value, ties = a, value, 1
             elif value == best_value and st.greedy_random_ties:
                 ties += 1
-                if rng.random() * ties < 1.0:
+                if tie_rng.random() * ties < 1.0:
                     best = a
         sum_normal += q_normal[s, best]
         sum_total += q_total[best]
-        s = step(world, s, best, rng)
+        k = step(world.n_outcomes, world.cum_prob, s, best, move_rng)
+        kind = world.kind[s, best, k]
+        s = world.next_state[s, best, k]
         steps += 1
         path[steps] = s
-        if world.is_goal[s]:
+        if kind == INTO_GOAL:
             return GREEDY_GOAL, steps, sum_normal, sum_total
-        if world.is_fail[s]:
+        if kind == INTO_FAIL:
             if not st.greedy_restart:
                 return GREEDY_FAIL, steps, sum_normal, sum_total
             s = world.start
@@ -169,30 +174,37 @@ def greedy_path(world, q_normal, q_fail_table, settings, seed=0):
     """The greedy run of :func:`greedy_run` on given tables: ``(states, end)``.
 
     ``states`` are the 0-based states visited, S first; ``end`` is one of
-    GREEDY_ENDS ('goal', 'fail', 'loop', 'cap'). ``seed`` feeds random ties only.
+    GREEDY_ENDS ('goal', 'fail', 'loop', 'cap'). ``seed`` feeds random ties and slips.
     """
     n_states, n_actions = q_normal.shape
     stamp = np.full(n_states, -1, dtype=np.int64)
     path = np.empty(settings.greedy_cap + 1, dtype=np.int64)
+    tie_rng = np.random.default_rng(seed)
+    move_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
     end, steps, _, _ = greedy_run(
         world, np.ascontiguousarray(q_normal, dtype=np.float64),
         np.ascontiguousarray(q_fail_table, dtype=np.float64), settings,
-        np.random.default_rng(seed), stamp, 0, np.empty(n_actions), path)
+        tie_rng, move_rng, stamp, 0, np.empty(n_actions), path)
     return path[: steps + 1].copy(), GREEDY_ENDS[end]
 
 
 @njit(cache=True, error_model="numpy")
-def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
+def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
                  trace_first, trace_last, trace_capacity):
     """The paper's protocol for one seed: Table I (or Table II with ``st.accelerated``).
 
     Per episode it records the training steps, failures and outcome, tau, the
-    greedy run's length and its sums of QN and QT, and QN and the number of
-    eq. (1) updates of the tracked pairs; at the end the QN, pF, QF and
-    update-count tables and the last greedy run's path (to wherever it ended); for episodes ``trace_first..trace_last`` every state-action pair
-    with the pF it was given (NaN if never blamed).
+    greedy evaluation (``st.greedy_rollouts`` greedy runs: the first one's
+    length, end and sums of QN and QT, and the share of runs reaching a goal
+    and their mean length), and QN and the number of eq. (1) updates of the
+    tracked pairs. At the end: the QN, pF, QF and update-count tables and the
+    last episode's first greedy run's path (to wherever it ended); for
+    episodes ``trace_first..trace_last``, every step (state, action, next
+    state) with the pF the pair was given (NaN if never blamed).
+    Training draws from ``rng``; greedy runs draw ties from ``tie_rng`` and
+    slips from ``move_rng``.
     """
-    n_states, n_actions = world.next_state.shape
+    n_states, n_actions = world.valid.shape
     q_normal = np.full((n_states, n_actions), st.q_init)
     p_fail = np.zeros((n_states, n_actions))
     q_fail_table = np.zeros((n_states, n_actions))
@@ -206,6 +218,7 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     probabilities = np.empty(n_actions)
     stamp = np.full(n_states, -1, dtype=np.int64)
     path = np.empty(st.greedy_cap + 1, dtype=np.int64)
+    spare_path = np.empty(st.greedy_cap + 1 if st.greedy_rollouts > 1 else 1, dtype=np.int64)
 
     n_episodes = st.episodes
     train_steps = np.zeros(n_episodes, dtype=np.int64)
@@ -216,6 +229,8 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     greedy_end = np.zeros(n_episodes, dtype=np.int8)
     greedy_sum_normal = np.zeros(n_episodes)
     greedy_sum_total = np.zeros(n_episodes)
+    greedy_success = np.zeros(n_episodes)
+    greedy_mean_steps = np.zeros(n_episodes)
     tracked_q = np.zeros((n_episodes, tracked_states.shape[0]))
     tracked_updates = np.zeros((n_episodes, tracked_states.shape[0]), dtype=np.int64)
 
@@ -223,6 +238,7 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     rec_step = np.zeros(trace_capacity, dtype=np.int64)
     rec_state = np.zeros(trace_capacity, dtype=np.int64)
     rec_action = np.zeros(trace_capacity, dtype=np.int64)
+    rec_next = np.zeros(trace_capacity, dtype=np.int64)
     rec_p_fail = np.full(trace_capacity, np.nan)
     n_recorded = 0
     trace_overflow = False
@@ -251,8 +267,11 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
             boltzmann(q_total, world.valid, s, tau, probabilities)
             a = sample_action(probabilities, world.valid, s, rng.random())
             # take the action, a, and observe a reward, r, and a next state, s'
-            s_next = step(world, s, a, rng)
-            r = world.reward[s_next]
+            k = step(world.n_outcomes, world.cum_prob, s, a, rng)
+            s_next = world.next_state[s, a, k]
+            r = world.reward[s, a, k]
+            fail = world.kind[s, a, k] == INTO_FAIL
+            goal = world.kind[s, a, k] == INTO_GOAL
             steps += 1
             m += 1
             position = position + 1 if position + 1 < ring else 0  # (m - 1) % ring
@@ -264,25 +283,25 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
                     rec_step[n_recorded] = steps
                     rec_state[n_recorded] = s
                     rec_action[n_recorded] = a
+                    rec_next[n_recorded] = s_next
                     n_recorded += 1
                 else:
                     trace_overflow = True
                     record_offset = -1
-            fail = world.is_fail[s_next]
             if st.accelerated and fail:
                 # l by (4), pF from m - l to m by (5), QF by (2)
                 blame_trace(p_fail, q_fail_table, log_survival, tau_blamed, trace_states,
                             trace_actions, m, tau, st, rec_p_fail, record_offset)
             if not (st.accelerated and fail) or st.q_normal_on_fail:
                 # eq. (1); the bootstrap term is 0 at a terminal next state
-                terminal = world.is_goal[s_next] or (fail and st.fail_ends_episode)
+                terminal = goal or (fail and st.fail_ends_episode)
                 q_next = 0.0 if terminal else max_next_value(
                     q_normal, world.valid, s_next, st.bootstrap_valid_only)
                 q_normal[s, a] = q_learning_update(
                     q_normal[s, a], q_learning_target(r, q_next, st.gamma), st.alpha)
                 updates[s, a] += 1
             s = s_next  # s <- s'
-            if world.is_goal[s]:  # until s is a goal state
+            if goal:  # until s is a goal state
                 ended = GOAL
                 break
             if fail:
@@ -307,9 +326,22 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
         train_fails[episode - 1] = fails
         outcome[episode - 1] = ended
         taus[episode - 1] = tau
+        # the greedy evaluation: rollout 0 is the paper's greedy run, recorded in full
+        first_id = (episode - 1) * st.greedy_rollouts + 1
         g_end, g_steps, g_normal, g_total = greedy_run(
-            world, q_normal, q_fail_table, st, greedy_rng, stamp, episode, q_total, path)
+            world, q_normal, q_fail_table, st, tie_rng, move_rng, stamp, first_id, q_total, path)
+        successes = 1 if g_end == GREEDY_GOAL else 0
+        success_steps = g_steps if g_end == GREEDY_GOAL else 0
+        for rollout in range(1, st.greedy_rollouts):
+            r_end, r_steps, _, _ = greedy_run(world, q_normal, q_fail_table, st, tie_rng,
+                                              move_rng, stamp, first_id + rollout, q_total,
+                                              spare_path)
+            if r_end == GREEDY_GOAL:
+                successes += 1
+                success_steps += r_steps
         greedy_end[episode - 1] = g_end
+        greedy_success[episode - 1] = successes / st.greedy_rollouts
+        greedy_mean_steps[episode - 1] = success_steps / successes if successes else np.nan
         if g_end == GREEDY_GOAL:
             greedy_steps[episode - 1] = g_steps
             greedy_sum_normal[episode - 1] = g_normal
@@ -325,9 +357,9 @@ def run_protocol(world, st, rng, greedy_rng, tracked_states, tracked_actions,
     final_path_length = g_steps
     return (
         train_steps, train_fails, outcome, taus, greedy_steps, greedy_end, greedy_sum_normal,
-        greedy_sum_total, tracked_q, tracked_updates, q_normal, p_fail, q_fail_table, updates,
-        path[: final_path_length + 1].copy(),
+        greedy_sum_total, greedy_success, greedy_mean_steps, tracked_q, tracked_updates,
+        q_normal, p_fail, q_fail_table, updates, path[: final_path_length + 1].copy(),
         rec_episode[:n_recorded].copy(), rec_step[:n_recorded].copy(),
         rec_state[:n_recorded].copy(), rec_action[:n_recorded].copy(),
-        rec_p_fail[:n_recorded].copy(), trace_overflow,
+        rec_next[:n_recorded].copy(), rec_p_fail[:n_recorded].copy(), trace_overflow,
     )

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .config import ConfigError
+from ..config import ConfigError
 
 PAPER = {
     "ql": {"convergence_episode": 287, "final_greedy_steps": 35, "total_reward": 975.7},
@@ -126,7 +126,7 @@ def final_length_counts(seeds: pd.DataFrame, algorithm: str, cap: int = 1000, to
 
 def format_headline(seeds: pd.DataFrame, cap: int = 1000, optimum: int = 33) -> str:
     """The headline table as text: ours (median [IQR]) beside the paper's single run."""
-    from .experiment import ALGORITHMS
+    from ..runs.experiment import ALGORITHMS
 
     table = headline(seeds, optimum)
     fmt = lambda x: "-" if np.isnan(x) else f"{x:.0f}"

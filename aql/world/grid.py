@@ -1,23 +1,25 @@
-"""The grid world of Section IV-A: map files, the transition table, the paper's numbering.
+"""The grid world of Section IV-A: map files, the paper's numbering, paths on the map.
 
 A map file is plain text, one line per row, top row first::
 
     .  free cell          S  the start (exactly one)
     G  goal: +100, ends   F  fail: -100, ends the episode (METHOD.md #3)
 
-A line starting with ``#`` is a comment. Any rectangular map is accepted.
+A line whose first non-blank character is ``#`` is a comment. Any
+rectangular map is accepted; a UTF-8 byte-order mark and trailing blanks
+are ignored.
 
 Numbering (METHOD.md #2). The paper numbers states 1..400 from the
 bottom-left cell, left to right, rows upward, and actions 1 East, 2 West,
 3 South, 4 North. The code uses 0-based indices: ``state = paper_state - 1``
 and ``action = paper_action - 1``; :func:`state_index`, :func:`paper_state`,
-:func:`action_index` and :func:`paper_action` convert.
+:func:`action_index` and :func:`paper_action` convert. Rows are counted
+from the bottom as the paper's numbering runs: in code ``row`` is 0-based
+(``GridMap.cells[row, col]``); in prose, tables and figures a row is
+"row r" with r = row + 1, 1..20 from the bottom (:func:`row_label`).
 
-The world is deterministic. Every move goes through :func:`step`, which takes
-the random generator, so a slip probability can be added there without
-touching the learners' updates. (One thing would then change: the greedy run
-of :mod:`aql.learners` stops at a revisited state because, in a deterministic
-world with lowest-number ties, a revisit can only be a loop.)
+The arrays the learners run on (transitions, slips) are built from a map by
+:func:`aql.world.transitions.build_world`.
 """
 
 from __future__ import annotations
@@ -27,9 +29,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
-from .paths import PAPER_MAP
+from ..paths import PAPER_MAP
 
 EAST, WEST, SOUTH, NORTH = 0, 1, 2, 3
 ACTION_NAMES = ("East", "West", "South", "North")
@@ -46,24 +47,6 @@ REWARD_FAIL = -100.0
 
 class MapError(ValueError):
     """A map file that cannot be a grid world; the message names file, line and column."""
-
-
-class World(NamedTuple):
-    """A grid world as arrays the compiled loop reads (state indices are 0-based).
-
-    next_state[s, a]  state reached by action a in s (s itself if a is invalid)
-    valid[s, a]       action a exists in s: no move leaves the grid
-    reward[s]         reward for entering s: +100 goal, -100 fail, 0 otherwise
-    is_goal[s], is_fail[s]
-    start             the start state
-    """
-
-    next_state: np.ndarray
-    valid: np.ndarray
-    reward: np.ndarray
-    is_goal: np.ndarray
-    is_fail: np.ndarray
-    start: int
 
 
 class GridMap(NamedTuple):
@@ -129,16 +112,23 @@ def paper_action(index: int) -> int:
     return int(index) + 1
 
 
+def row_label(row: int) -> str:
+    """How prose, tables and figures name a 0-based ``row``: 'row r', r = row + 1 from the bottom."""
+    return f"row {int(row) + 1}"
+
+
 # --- map files ---------------------------------------------------------------
 
 def parse_map(text: str, source: str = "<string>") -> GridMap:
     """Parse map text (format in the module docstring); raise :class:`MapError` on a bad map."""
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark, as some editors write
     rows: list[tuple[int, str]] = []  # (line number, row text), top row first
     blank_after_grid = None
     for number, line in enumerate(text.splitlines(), start=1):
-        if line.startswith("#"):
+        line = line.rstrip()
+        if line.lstrip().startswith("#"):
             continue
-        if not line.strip():
+        if not line:
             if rows and blank_after_grid is None:
                 blank_after_grid = number
             continue
@@ -148,6 +138,13 @@ def parse_map(text: str, source: str = "<string>") -> GridMap:
     if not rows:
         raise MapError(f"{source}: empty map (no grid rows)")
 
+    for number, line in rows:
+        if "#" in line:
+            col = line.index("#") + 1
+            raise MapError(
+                f"{source}:{number}:{col}: a comment after a row of cells; a comment must be "
+                "a line of its own (its first non-blank character '#')"
+            )
     width = len(rows[0][1])
     for number, line in rows:
         if len(line) != width:
@@ -156,9 +153,8 @@ def parse_map(text: str, source: str = "<string>") -> GridMap:
             )
         for col, ch in enumerate(line, start=1):
             if ch not in CELL_KINDS:
-                raise MapError(
-                    f"{source}:{number}:{col}: unknown cell {ch!r} (expected one of . S G F)"
-                )
+                what = "a blank inside a row" if ch.isspace() else f"unknown cell {ch!r}"
+                raise MapError(f"{source}:{number}:{col}: {what} (expected one of . S G F)")
 
     cells = np.array([list(line) for _, line in rows], dtype="<U1")[::-1].copy()
     starts = np.argwhere(cells == START)
@@ -284,77 +280,3 @@ def reachable_states(grid: GridMap) -> np.ndarray:
                 seen[grid.state_of(r, c)] = True
                 queue.append(grid.state_of(r, c))
     return seen
-
-
-# --- the world as arrays -------------------------------------------------------
-
-def build_world(grid: GridMap) -> World:
-    """Transition table, valid-action masks and rewards of a map (Section IV-A)."""
-    rows, cols = np.divmod(np.arange(grid.n_states), grid.width)
-    next_state = np.empty((grid.n_states, N_ACTIONS), dtype=np.int64)
-    valid = np.empty((grid.n_states, N_ACTIONS), dtype=np.bool_)
-    for a, (d_row, d_col) in enumerate(ACTION_MOVES):
-        r, c = rows + d_row, cols + d_col
-        valid[:, a] = (0 <= r) & (r < grid.height) & (0 <= c) & (c < grid.width)
-        next_state[:, a] = np.where(valid[:, a], r * grid.width + c, np.arange(grid.n_states))
-    flat = grid.cells.ravel()
-    is_goal = flat == GOAL
-    is_fail = flat == FAIL
-    reward = np.where(is_goal, REWARD_GOAL, np.where(is_fail, REWARD_FAIL, 0.0))
-    start = int(np.flatnonzero(flat == START)[0])
-    return World(next_state, valid, reward, is_goal, is_fail, start)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def step(world, state, action, rng):
-    """The state reached by ``action`` in ``state``: deterministic, as in the paper.
-
-    ``rng`` is unused today; a slip probability would draw from it here.
-    """
-    return world.next_state[state, action]
-
-
-class GridWorldEnv:
-    """The grid world behind the Gymnasium ``reset``/``step`` interface, for readers and tests.
-
-    ``step`` returns ``(obs, reward, terminated, truncated, info)``: ``terminated``
-    on entering a goal or a fail cell (METHOD.md #3), ``truncated`` after
-    ``max_episode_steps``; ``info["action_mask"]`` marks the valid actions.
-    The learners do not use this class: they run the same :func:`step` on
-    the arrays of :class:`World` inside one compiled loop.
-    """
-
-    def __init__(self, grid: GridMap | None = None, max_episode_steps: int | None = None):
-        self.grid = grid if grid is not None else load_map()
-        self.world = build_world(self.grid)
-        self.max_episode_steps = max_episode_steps
-        self.state = self.world.start
-        self.elapsed = 0
-        self._rng = np.random.default_rng()
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        self.state = self.world.start
-        self.elapsed = 0
-        return self.state, {"action_mask": self.world.valid[self.state].copy()}
-
-    def step(self, action: int):
-        if not self.world.valid[self.state, action]:
-            raise ValueError(
-                f"action {ACTION_NAMES[action]} leaves the grid from state {paper_state(self.state)}"
-            )
-        self.state = int(step(self.world, self.state, action, self._rng))
-        self.elapsed += 1
-        reward = float(self.world.reward[self.state])
-        terminated = bool(self.world.is_goal[self.state] or self.world.is_fail[self.state])
-        truncated = self.max_episode_steps is not None and self.elapsed >= self.max_episode_steps
-        return self.state, reward, terminated, truncated, {
-            "action_mask": self.world.valid[self.state].copy()
-        }
-
-    def render(self) -> str:
-        """The map as text with the agent drawn as ``A``."""
-        cells = self.grid.cells.copy()
-        cells[self.grid.cell_of(self.state)] = "A"
-        return "\n".join("".join(row) for row in cells[::-1])

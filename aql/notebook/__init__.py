@@ -18,8 +18,8 @@ from typing import NamedTuple
 import matplotlib
 import pandas as pd
 
-from .paths import DATA_DIR, FIGURES_DIR
-from .provenance import write_sidecar
+from ..paths import DATA_DIR, FIGURES_DIR
+from ..provenance import write_sidecar
 
 matplotlib.use("Agg")  # files first; a notebook displays the PNG it wrote
 

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from .analysis import CONVERGENCE_RULES, format_headline, per_seed
-from .config import Config, ConfigError
-from .experiment import ALGORITHMS, DEFAULT_ROOT_SEED, run_seeds
-from .gridworld import MapError, load_map, parse_map, shortest_path_length
-from .paths import PAPER_MAP
-from .provenance import write_sidecar
+from ..analysis.convergence import CONVERGENCE_RULES, format_headline, per_seed
+from ..config import Config, ConfigError
+from ..runs.experiment import ALGORITHMS, DEFAULT_ROOT_SEED, run_seeds
+from ..world.grid import MapError, load_map, parse_map, shortest_path_length
+from ..paths import PAPER_MAP
+from ..provenance import write_sidecar
 
 
 class UsageError(Exception):

@@ -1,0 +1,1 @@
+"""From runs to the paper's numbers: convergence, headline, inference, statistics, claims."""

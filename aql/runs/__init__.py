@@ -1,0 +1,1 @@
+"""Running the protocol: one seed, many seeds, sweeps over maps and readings."""
