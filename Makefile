@@ -15,7 +15,7 @@ $(STAMP): environment.txt pyproject.toml
 
 ## The main job: every notebook through papermill (data/, figures/, notebooks/), then the headline table.
 reproduce: $(STAMP)
-	$(PY) -m aql.notebook.reproduce
+	$(PY) -m aql reproduce
 	mkdir -p build
 	$(PY) -m aql run --algorithm ql --algorithm aql --seeds $(SEEDS) --out build/headline.csv
 	$(PY) -m aql summary build/headline.csv

@@ -1,12 +1,47 @@
-"""aql: a reproduction of Park, Kim & Park (2008), Accelerated Q-learning for fail state and action spaces."""
+"""aql: a reproduction of Park, Kim & Park (2008), Accelerated Q-learning for fail state and action spaces.
 
-from . import jit  # noqa: F401  (first: sets numba's cache folder before anything compiles)
-from .config import Config, ConfigError
-from .runs.experiment import ALGORITHMS, PAPER_TRACKED_PAIRS, RunRecord, generators, run, run_seeds
-from .world.grid import GridMap, MapError, load_map, parse_map
-from .world.transitions import World, build_world
+The names below load on first use, so ``import aql`` is quick and a command
+started with ``python -m aql`` can turn Ctrl-C during its imports into one
+line. Importing aql registers ``aql/FailGrid-v0`` with Gymnasium when it is
+installed (except under ``python -m``, whose commands do not use it).
+"""
 
-__all__ = [
-    "ALGORITHMS", "PAPER_TRACKED_PAIRS", "Config", "ConfigError", "GridMap", "MapError",
-    "RunRecord", "World", "build_world", "generators", "load_map", "parse_map", "run", "run_seeds",
-]
+from __future__ import annotations
+
+import importlib
+import sys
+
+_EXPORTS = {
+    "Config": "aql.config", "ConfigError": "aql.config",
+    "ALGORITHMS": "aql.runs.experiment", "PAPER_TRACKED_PAIRS": "aql.runs.experiment",
+    "RunRecord": "aql.runs.experiment", "generators": "aql.runs.experiment",
+    "run": "aql.runs.experiment", "run_seeds": "aql.runs.experiment",
+    "GridMap": "aql.world.grid", "MapError": "aql.world.grid", "load_map": "aql.world.grid",
+    "parse_map": "aql.world.grid",
+    "World": "aql.world.transitions", "build_world": "aql.world.transitions",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'aql' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))
+
+
+def _register_with_gymnasium() -> None:
+    try:
+        import gymnasium  # noqa: F401
+    except ImportError:
+        return
+    from .world.gym_env import register
+
+    register()
+
+
+if sys.argv[:1] != ["-m"]:  # not while `python -m aql ...` starts: its commands do not need it
+    _register_with_gymnasium()

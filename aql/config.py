@@ -15,6 +15,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 
+ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}  # Table I, Table II
+DEFAULT_ROOT_SEED = 2008
+# The pairs of Fig. 5, in the paper's numbering: (a) near the goals, (b) arbitrary.
+PAPER_TRACKED_PAIRS = ((394, 1), (394, 2), (191, 4), (67, 1))
+# METHOD.md #12: "reached the goal after episode N" (aql.analysis.convergence.convergence_episode)
+CONVERGENCE_RULES = ("stable", "first_goal")
+
+
 class ConfigError(ValueError):
     """A parameter with a wrong type or out of range; the message names it."""
 

@@ -1,11 +1,12 @@
 """Where numba keeps compiled code: a cache folder keyed by the source of the compiled modules.
 
 numba's own cache notices a change to a function's file, but not to the
-functions it inlines from other files: after an edit to ``equations.py``,
-the cached loop of ``learners.py`` would still run the old equations. So the
-cache lives in a folder named by a hash of every compiled module's source;
-any edit starts a fresh folder. Imported by ``aql/__init__.py`` before any
-compiled module, which is what makes the setting take effect.
+functions it inlines from other files: after an edit to
+``learners/equations.py``, the cached loop of ``learners/protocol.py`` would
+still run the old equations. So the cache lives in a folder named by a hash
+of every compiled module's source; any edit starts a fresh folder. Every
+compiled module imports this one before its first ``@njit``, which is what
+makes the setting take effect.
 """
 
 from __future__ import annotations

@@ -144,7 +144,7 @@ def test_batch_runner_rejects_an_unknown_parameter_before_running():
 def test_batch_runner_reports_failures_and_exits_nonzero(tmp_path):
     """A wrong type fails the notebook at its parameter check; the runner names it and exits 1."""
     result = subprocess.run(
-        [sys.executable, "-m", "aql.notebook.reproduce", "fig3_map", "-p", "map_file", "5",
+        [sys.executable, "-m", "aql", "reproduce", "fig3_map", "-p", "map_file", "5",
          "--output-dir", str(tmp_path)],
         capture_output=True, text=True, cwd=tmp_path, timeout=300,
     )
@@ -160,7 +160,7 @@ def test_batch_runner_reruns_a_notebook_elsewhere(tmp_path):
     small = tmp_path / "small.txt"
     small.write_text("S.G\n.F.\n")
     result = subprocess.run(
-        [sys.executable, "-m", "aql.notebook.reproduce", "fig3_map", "-p", "map_file", str(small),
+        [sys.executable, "-m", "aql", "reproduce", "fig3_map", "-p", "map_file", str(small),
          "--output-dir", str(tmp_path / "out")],
         capture_output=True, text=True, cwd=tmp_path, timeout=300,
     )

@@ -11,13 +11,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..config import ConfigError
+from ..config import CONVERGENCE_RULES, ConfigError
 
 PAPER = {
     "ql": {"convergence_episode": 287, "final_greedy_steps": 35, "total_reward": 975.7},
     "aql": {"convergence_episode": 81, "final_greedy_steps": 33, "total_reward": 971.3},
 }
-CONVERGENCE_RULES = ("stable", "first_goal")
 
 
 def converged_path_q_sum(n_actions: int, gamma: float = 0.9, goal_reward: float = 100.0) -> float:

@@ -10,6 +10,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .. import jit  # noqa: F401  (first: numba's cache folder, keyed by the compiled source)
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def q_learning_target(reward, q_next_max, gamma):

@@ -17,6 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .. import jit  # noqa: F401  (first: numba's cache folder, keyed by the compiled source)
+
 from ..config import REBLAME_MAX, REBLAME_NOISY_OR
 from ..world.transitions import INTO_FAIL, INTO_GOAL, step
 from .equations import (

@@ -117,7 +117,7 @@ def terminal_progress(label: str):
     """A ``progress(done, total)`` callback for :func:`aql.run_seeds`, one line per tenth.
 
     The lines go to the file named by ``$AQL_PROGRESS_FILE``, which
-    ``python -m aql.reproduce`` sets and echoes to its terminal, so progress
+    ``python -m aql reproduce`` sets and echoes to its terminal, so progress
     is visible during a batch and never stored in a notebook's outputs (the
     kernel's stdout and stderr both are). Without the variable it does nothing.
     """

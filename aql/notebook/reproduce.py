@@ -1,8 +1,8 @@
-"""Execute every notebook headlessly through papermill: ``python -m aql.reproduce``.
+"""Execute every notebook headlessly through papermill: ``python -m aql reproduce``.
 
-    python -m aql.reproduce                      # every notebook, in place
-    python -m aql.reproduce fig4_learning_curve  # some of them
-    python -m aql.reproduce fig4_learning_curve -p n_seeds 200 --output-dir build/rerun
+    python -m aql reproduce                      # every notebook, in place
+    python -m aql reproduce fig4_learning_curve  # some of them
+    python -m aql reproduce fig4_learning_curve -p n_seeds 200 --output-dir build/rerun
 
 Each notebook runs in its own kernel; one that fails does not stop the
 others, and the run exits non-zero naming each that failed (its executed
@@ -125,7 +125,7 @@ def echo_progress():
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m aql.reproduce", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="aql reproduce", description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="notebooks to run (default: all), e.g. fig4_learning_curve")
     parser.add_argument("-p", "--parameter", nargs=2, action="append", default=[],
                         metavar=("NAME", "VALUE"), help="a parameter for every selected notebook")

@@ -24,16 +24,12 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-from ..config import Config, ConfigError
+from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, PAPER_TRACKED_PAIRS, Config, ConfigError
 from ..jit import COMPILED_MODULES, source_fingerprint
 from ..learners.protocol import GREEDY_ENDS, OUTCOMES, run_protocol
 from ..world.grid import GridMap, action_index, load_map, state_index
 from ..world.transitions import build_world
 
-ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}
-DEFAULT_ROOT_SEED = 2008
-# The pairs of Fig. 5, in the paper's numbering: (a) near the goals, (b) arbitrary.
-PAPER_TRACKED_PAIRS = ((394, 1), (394, 2), (191, 4), (67, 1))
 
 
 def generators(seed: int, root_seed: int = DEFAULT_ROOT_SEED):

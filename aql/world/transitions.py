@@ -29,6 +29,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .. import jit  # noqa: F401  (first: numba's cache folder, keyed by the compiled source)
+
 from .grid import (
     ACTION_MOVES,
     FAIL,
