@@ -28,7 +28,7 @@ from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, PAPER_TRACKED_PAIRS, Config,
 from ..jit import COMPILED_MODULES, source_fingerprint
 from ..learners.protocol import GREEDY_ENDS, OUTCOMES, run_protocol
 from ..world.grid import GridMap, action_index, load_map, state_index
-from ..world.transitions import build_world
+from ..world.transitions import World, build_world
 
 
 
@@ -51,20 +51,20 @@ def check_algorithm(algorithm: str) -> str:
     return algorithm
 
 
-def tracked_indices(pairs: Sequence[tuple[int, int]], grid: GridMap):
+def tracked_indices(pairs: Sequence[tuple[int, int]], n_states: int, where: str):
     """0-based (states, actions) arrays of pairs given in the paper's numbering."""
     try:
-        states = np.array([state_index(s, grid.n_states) for s, _ in pairs], dtype=np.int64)
+        states = np.array([state_index(s, n_states) for s, _ in pairs], dtype=np.int64)
         actions = np.array([action_index(a) for _, a in pairs], dtype=np.int64)
     except ValueError as error:
-        raise ConfigError(f"tracked pair: {error} on {grid.source}") from None
+        raise ConfigError(f"tracked pair: {error} on {where}") from None
     return states, actions
 
 
-def resolve_tracked(pairs: Sequence[tuple[int, int]] | None, grid: GridMap):
-    """The pairs to track: those given, or the paper's Fig. 5 pairs that exist on this map."""
+def resolve_tracked(pairs: Sequence[tuple[int, int]] | None, n_states: int):
+    """The pairs to track: those given, or the paper's Fig. 5 pairs that exist in the world."""
     if pairs is None:
-        pairs = [(s, a) for s, a in PAPER_TRACKED_PAIRS if s <= grid.n_states]
+        pairs = [(s, a) for s, a in PAPER_TRACKED_PAIRS if s <= n_states]
     return tuple((int(s), int(a)) for s, a in pairs)
 
 
@@ -140,20 +140,33 @@ def run(
     tracked_pairs: Sequence[tuple[int, int]] | None = None,
     trace_window: tuple[int, int] | None = None,
     trace_capacity: int = 200_000,
+    world: World | None = None,
 ) -> RunRecord:
     """One run of the paper's protocol (``algorithm`` 'ql' or 'aql') for one seed.
 
-    ``tracked_pairs`` (paper numbering) get their QN and update count recorded
-    after every episode; by default the paper's Fig. 5 pairs that exist on
-    the map. ``trace_window=(first, last)`` records every step of episodes
-    first..last (1-based, inclusive) with the pF each pair was given, for Fig. 2.
+    The world is the map ``grid`` (default: the reconstruction of Fig. 3) with
+    the config's slip, or a ready ``world`` (one built from another
+    environment's transition table, :mod:`aql.world.external`). ``tracked_pairs``
+    (paper numbering) get their QN and update count recorded after every
+    episode; by default the paper's Fig. 5 pairs that exist in the world.
+    ``trace_window=(first, last)`` records every step of episodes first..last
+    (1-based, inclusive) with the pF each pair was given, for Fig. 2.
     """
     check_algorithm(algorithm)
     config = config if config is not None else Config()
-    grid = grid if grid is not None else load_map()
-    world = build_world(grid, config.slip, config.slip_model)
-    tracked_pairs = resolve_tracked(tracked_pairs, grid)
-    states, actions = tracked_indices(tracked_pairs, grid)
+    if world is None:
+        grid = grid if grid is not None else load_map()
+        world = build_world(grid, config.slip, config.slip_model)
+        where = grid.source
+    elif grid is not None:
+        raise ConfigError("give a map (grid) or a world, not both")
+    elif config.slip != 0.0:
+        raise ConfigError("slip applies to grid maps; a ready world has its own transitions")
+    else:
+        where = "the given world"
+    n_states = world.valid.shape[0]
+    tracked_pairs = resolve_tracked(tracked_pairs, n_states)
+    states, actions = tracked_indices(tracked_pairs, n_states, where)
     first, last = trace_window if trace_window is not None else (0, -1)
     if trace_window is not None and not 1 <= first <= last <= config.episodes:
         raise ConfigError(
@@ -237,8 +250,8 @@ def run_seeds(
         raise ConfigError("seeds must not repeat")
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ConfigError(f"chunk_size must be a positive integer, got {chunk_size!r}")
-    tracked_pairs = resolve_tracked(tracked_pairs, grid)
-    tracked_indices(tracked_pairs, grid)  # fail now, not in a worker
+    tracked_pairs = resolve_tracked(tracked_pairs, grid.n_states)
+    tracked_indices(tracked_pairs, grid.n_states, grid.source)  # fail now, not in a worker
     tasks = [
         (name, seeds[i:i + chunk_size], config, grid, root_seed, tracked_pairs)
         for name in algorithms
