@@ -253,7 +253,7 @@ def test_cli_bad_argument(case, tmp_path, capsys):
     ([], "command"),
     (["summary", "{tmp}/none.csv"], "no such file"),
     (["summary", "{tmp}/other.csv"], "missing"),
-    (["summary", "{tmp}/empty.csv"], "not a CSV"),
+    (["summary", "{tmp}/empty.csv"], "empty file"),
 ])
 def test_cli_bad_summary(argv, expected, tmp_path, capsys):
     (tmp_path / "other.csv").write_text("a,b\n1,2\n")

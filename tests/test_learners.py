@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 import aql
+import aql.runs.engine
 from aql import Config, ConfigError, build_world, parse_map, run, run_seeds
 from aql.world.grid import EAST, NORTH
 from aql.learners.protocol import GREEDY_ENDS, GREEDY_GOAL, greedy_path, greedy_run
@@ -245,16 +246,15 @@ def test_run_seeds_checkpoint(tmp_path, seeds_reference, monkeypatch):
     first = run_seeds(["ql", "aql"], SEEDS, SEED_CONFIG, workers=1, chunk_size=3,
                       checkpoint_dir=folder, progress=lambda d, t: progress.append((d, t)))
     pd.testing.assert_frame_equal(first, seeds_reference, check_exact=True)
-    files = sorted(folder.glob("*.pkl"))
-    assert len(files) == 4  # 2 algorithms x 2 chunks of 3 seeds
-    assert {f.name.split("-")[0] for f in files} == {"ql", "aql"}
+    files = sorted(folder.glob("parts/*/*.parquet"))
+    assert len(files) == 4  # 2 algorithms x 2 tasks of 3 seeds
     assert progress[0] == (0, 12) and progress[-1] == (12, 12)
 
-    # a second call loads every chunk: computing one would fail
-    def refuse(task):
-        raise AssertionError(f"chunk recomputed: {task[0]} {task[1]}")
+    # a second call reads every task: computing one would fail
+    def refuse(task, *args):
+        raise AssertionError(f"task recomputed: {task.algorithm} {task.seeds}")
 
-    monkeypatch.setattr(aql.runs.experiment, "_run_chunk", refuse)
+    monkeypatch.setattr(aql.runs.engine, "compute_task", refuse)
     progress.clear()
     second = run_seeds(["ql", "aql"], SEEDS, SEED_CONFIG, workers=1, chunk_size=3,
                        checkpoint_dir=folder, progress=lambda d, t: progress.append((d, t)))
@@ -262,17 +262,18 @@ def test_run_seeds_checkpoint(tmp_path, seeds_reference, monkeypatch):
     assert progress == [(12, 12)]
     monkeypatch.undo()
 
-    # a lost chunk is recomputed, alone
+    # a lost task is recomputed, alone
     calls = []
-    real = aql.runs.experiment._run_chunk
-    monkeypatch.setattr(aql.runs.experiment, "_run_chunk", lambda task: calls.append(task) or real(task))
+    real = aql.runs.engine.compute_task
+    monkeypatch.setattr(aql.runs.engine, "compute_task",
+                        lambda task, *args: calls.append(task) or real(task, *args))
     files[0].unlink()
     third = run_seeds(["ql", "aql"], SEEDS, SEED_CONFIG, workers=1, chunk_size=3,
                       checkpoint_dir=folder)
     pd.testing.assert_frame_equal(third, first, check_exact=True)
     assert len(calls) == 1 and files[0].exists()
 
-    # other inputs do not reuse these chunks
+    # other inputs do not reuse these tasks
     calls.clear()
     run_seeds(["ql"], SEEDS[:3], Config(episodes=31), workers=1, chunk_size=3, checkpoint_dir=folder)
     assert len(calls) == 1

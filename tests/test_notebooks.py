@@ -174,7 +174,7 @@ def test_batch_runner_reruns_a_notebook_elsewhere(tmp_path):
 def test_committed_outputs_name_no_machine_path():
     """CI regenerates in another folder: an absolute path in an output would never match."""
     root = str(ROOT)
-    files = list(NOTEBOOKS_DIR.glob("*.ipynb")) + list((ROOT / "data").glob("*"))
+    files = list(NOTEBOOKS_DIR.glob("*.ipynb")) + [p for p in (ROOT / "data").rglob("*") if p.is_file()]
     assert files
     offending = [f.name for f in files if root in f.read_text(encoding="utf-8", errors="replace")]
     assert not offending, f"outputs naming {root}: {offending}"

@@ -48,6 +48,28 @@ def convergence_episode(greedy_steps: np.ndarray, cap: int = 1000, rule: str = "
     return float(differs[-1] + 2) if differs.size else 1.0
 
 
+def success_convergence_episode(success: np.ndarray, threshold: float = 0.9) -> float:
+    """In a stochastic world (METHOD.md #21): the first episode (1-based) from which the share of
+    greedy runs reaching a goal stays at or above ``threshold`` through the last episode; NaN if
+    the last episode's share is below it."""
+    below = np.flatnonzero(np.asarray(success) < threshold)
+    if below.size and below[-1] == len(success) - 1:
+        return float("nan")
+    return float(below[-1] + 2) if below.size else 1.0
+
+
+def first_episode_where(mask: np.ndarray) -> float:
+    """The first episode (1-based) at which ``mask`` holds; NaN if it never does."""
+    hits = np.flatnonzero(mask)
+    return float(hits[0] + 1) if hits.size else float("nan")
+
+
+def last_episode_where(mask: np.ndarray) -> float:
+    """The last episode (1-based) at which ``mask`` holds; NaN if it never does."""
+    hits = np.flatnonzero(mask)
+    return float(hits[-1] + 1) if hits.size else float("nan")
+
+
 def settle_episode(values: np.ndarray, expected: float, tolerance: float = 0.01) -> np.ndarray:
     """Per run (row of ``values[run, episode]``): the first episode (1-based) from which the
     value stays within ``tolerance * |expected|`` of ``expected`` to the end; NaN if it ends outside.
@@ -74,7 +96,10 @@ def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> p
             "seed": seed,
             "convergence_episode": convergence_episode(run["greedy_steps"].to_numpy(), cap, rule),
             "final_greedy_steps": int(last["greedy_steps"]),
-            "reaches_goal": bool(last["greedy_steps"] < cap),
+            "final_greedy_end": (str(last["greedy_end"]) if "greedy_end" in run
+                                 else ("goal" if last["greedy_steps"] < cap else "cap")),
+            "reaches_goal": bool(last["greedy_end"] == "goal") if "greedy_end" in run
+            else bool(last["greedy_steps"] < cap),
             "final_sum_q_normal": last["greedy_sum_q_normal"],
             "final_sum_q_total": last["greedy_sum_q_total"],
             "training_goals": int((run["outcome"] == "goal").sum()),
@@ -115,17 +140,20 @@ def headline(seeds: pd.DataFrame, optimum: int = 33) -> pd.DataFrame:
 
 
 def final_length_counts(seeds: pd.DataFrame, algorithm: str, cap: int = 1000, top: int = 6) -> str:
-    """'33: 19, 35: 35, ...' for the most common final greedy lengths ('fail' for the cap)."""
-    counts = seeds.loc[seeds["algorithm"] == algorithm, "final_greedy_steps"].value_counts()
+    """'33: 19, 35: 35, loop: 4, ...' for the most common final greedy lengths; a run that
+    reached no goal is counted by how it ended (fail, loop or cap: METHOD.md #11)."""
+    s = seeds[seeds["algorithm"] == algorithm]
+    ends = s["final_greedy_end"] if "final_greedy_end" in s else np.where(
+        s["final_greedy_steps"] < cap, "goal", "cap")
+    labels = [str(int(n)) if e == "goal" else str(e) for n, e in zip(s["final_greedy_steps"], ends)]
+    counts = pd.Series(labels, dtype=object).value_counts()
     counts = counts.sort_values(ascending=False, kind="stable").head(top)
-    return ", ".join(
-        f"{'fail' if length >= cap else int(length)}: {n}" for length, n in counts.items()
-    )
+    return ", ".join(f"{label}: {n}" for label, n in counts.items())
 
 
 def format_headline(seeds: pd.DataFrame, cap: int = 1000, optimum: int = 33) -> str:
     """The headline table as text: ours (median [IQR]) beside the paper's single run."""
-    from ..runs.experiment import ALGORITHMS
+    from ..config import ALGORITHMS
 
     table = headline(seeds, optimum)
     fmt = lambda x: "-" if np.isnan(x) else f"{x:.0f}"
@@ -142,7 +170,8 @@ def format_headline(seeds: pd.DataFrame, cap: int = 1000, optimum: int = 33) -> 
             f"[{iqr(r['final_q1'], r['final_q3'])}] over seeds reaching a goal; "
             f"{r['final_at_optimum']} at the optimum {optimum}    paper: {r['paper_final']}",
             f"    most common: {final_length_counts(seeds, r['algorithm'], cap)}",
-            f"  sum of QN along the final greedy path: median "
+            f"  sum of QN along the final greedy path (median over the seeds reaching a goal, "
+            f"whatever their path's length): "
             f"{'-' if np.isnan(r['sum_q_normal_median']) else format(r['sum_q_normal_median'], '.1f')}"
             f" (QT: {'-' if np.isnan(r['sum_q_total_median']) else format(r['sum_q_total_median'], '.1f')})"
             f"    paper's 'total received reward': {r['paper_reward']}",

@@ -45,9 +45,9 @@ def main(argv: list[str] | None = None) -> int:
             return reproduce.main(argv[1:])
         args = build_parser().parse_args(argv)
         return importlib.import_module(f"{__name__}.{args.command}").main(args)
-    except KeyboardInterrupt:
-        print("\naql: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM during a sweep
+        print(f"\naql: {stop}" if str(stop) else "\naql: interrupted", file=sys.stderr)
+        return 143 if getattr(stop, "signal_name", "") == "SIGTERM" else 130
     except BrokenPipeError:  # stdout closed early (piped into head, say): not an error of ours
         try:
             sys.stdout = None  # nothing more to flush at exit
@@ -56,6 +56,11 @@ def main(argv: list[str] | None = None) -> int:
     except known as error:
         print(f"aql: error: {error}", file=sys.stderr)
         return 2
+    except ValueError as error:  # a spec, store or map generation problem: one line too
+        if type(error).__name__ in ("SpecError", "StoreError", "MapGenerationError"):
+            print(f"aql: error: {error}", file=sys.stderr)
+            return 2
+        raise
 
 
 if __name__ == "__main__":

@@ -1,8 +1,18 @@
-"""``aql run``: the paper's protocol for many seeds, one tidy row per (algorithm, seed, episode)."""
+"""``aql run``: the paper's protocol for many seeds, one tidy row per (algorithm, seed, episode).
+
+It is a sweep of one map and one config (:mod:`aql.runs.engine`): the tasks
+are stored in ``OUT.store/`` as they finish, so an interrupted run resumes
+where it stopped when the same command is given again; the table is then
+streamed to ``OUT`` (CSV or Parquet) task by task, and ``OUT`` minus its
+suffix plus ``.json`` gets the sidecar that ``aql summary`` checks the table
+against. Every check of the arguments and of the output paths happens
+before any run starts.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import time
@@ -11,25 +21,9 @@ from pathlib import Path
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config
 from ..paths import PAPER_MAP
 from . import UsageError
+from .progress import ProgressBar
 
-
-def parse_seeds(text: str) -> list[int]:
-    """'A-B' (inclusive) or a comma list 'a,b,c' of non-negative integers."""
-    text = text.strip()
-    try:
-        if "-" in text and "," not in text:
-            first, last = (int(part) for part in text.split("-"))
-            if first < 0 or last < first:
-                raise UsageError(f"--seeds {text}: a range A-B needs 0 <= A <= B")
-            return list(range(first, last + 1))
-        seeds = [int(part) for part in text.split(",")]
-    except ValueError:
-        raise UsageError(f"--seeds {text!r}: expected a range A-B or a comma list of integers") from None
-    if any(s < 0 for s in seeds):
-        raise UsageError(f"--seeds {text}: seeds must be non-negative")
-    if len(set(seeds)) != len(seeds):
-        raise UsageError(f"--seeds {text}: a seed is repeated")
-    return seeds
+FORMATS = (".csv", ".parquet")
 
 
 def parse_pair(text: str) -> tuple[int, int]:
@@ -51,7 +45,7 @@ def options_epilog() -> str:
 
 def add_parser(commands) -> None:
     run = commands.add_parser(
-        "run", help="run the paper's protocol for many seeds, write a tidy CSV",
+        "run", help="run the paper's protocol for many seeds, write a tidy CSV or Parquet table",
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog=options_epilog(),
     )
     run.add_argument("--algorithm", action="append", choices=sorted(ALGORITHMS), required=True,
@@ -69,7 +63,12 @@ def add_parser(commands) -> None:
                           "repeat for more (default: the Fig. 5 pairs 394:1 394:2 191:4 67:1 "
                           "that exist on the map)")
     run.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
-    run.add_argument("--out", type=Path, required=True, help="the CSV to write")
+    run.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
+                     help="run on Dask: 'local' starts a LocalCluster of --workers workers, "
+                          "tcp://HOST:8786 uses a running cluster (default: local processes)")
+    run.add_argument("--batch-seeds", type=int, default=50, help="seeds per task (default 50)")
+    run.add_argument("--out", type=Path, required=True, help="the table to write: FILE.csv or "
+                     "FILE.parquet (its sidecar FILE.json beside it)")
     run.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -78,60 +77,110 @@ def config_from(args) -> Config:
     for item in args.option:
         if "=" not in item:
             raise UsageError(f"--option {item!r}: expected NAME=VALUE")
-        name, value = item.split("=", 1)
-        changes[name.strip()] = Config.parse_value(name.strip(), value)
+        name, value = (part.strip() for part in item.split("=", 1))
+        if name in changes:
+            raise UsageError(f"--option {name}: given twice")
+        changes[name] = Config.parse_value(name, value)
     if args.episodes is not None:
+        if "episodes" in changes:
+            raise UsageError("--episodes and --option episodes=... both given; give one")
         changes["episodes"] = args.episodes
     return Config().replace(**changes)
 
 
+def check_output(out: Path, map_path: Path | None) -> tuple[Path, Path]:
+    """Refuse, before any run, an output that cannot be written; returns (sidecar, store)."""
+    if out.suffix not in FORMATS:
+        raise UsageError(f"--out {out}: expected a .csv or .parquet file")
+    sidecar, store = out.with_suffix(".json"), out.with_name(out.name + ".store")
+    parent = out.parent if str(out.parent) else Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise UsageError(f"--out {out}: {parent} is a file, not a folder")
+    if not parent.exists():
+        raise UsageError(f"--out {out}: folder {parent} does not exist")
+    if out.is_dir():
+        raise UsageError(f"--out {out}: is a folder; give a file name")
+    if sidecar.is_dir():
+        raise UsageError(f"--out {out}: its sidecar {sidecar} is a folder")
+    if store.exists() and not store.is_dir():
+        raise UsageError(f"--out {out}: {store} (where the finished tasks are kept) is a file")
+    if map_path is not None and out.resolve() == Path(map_path).resolve():
+        raise UsageError(f"--out {out}: is the map file itself; writing it would destroy the map")
+    for target in (out, sidecar):
+        if target.exists() and not os.access(target, os.W_OK):
+            raise UsageError(f"--out {out}: {target} is read-only")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {out}: folder {parent} is not writable")
+    return sidecar, store
+
+
+def write_table(sweep, out: Path) -> int:
+    """Stream the sweep's tidy rows to ``out`` (CSV or Parquet) task by task; returns the rows."""
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    temporary = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    writer, rows = None, 0
+    try:
+        for _, table in sweep.episode_tables():
+            if writer is None:
+                writer = (pacsv.CSVWriter(temporary, table.schema,
+                                          write_options=pacsv.WriteOptions(quoting_style="none"))
+                          if out.suffix == ".csv"
+                          else pq.ParquetWriter(temporary, table.schema, compression="zstd"))
+            writer.write_table(table)
+            rows += table.num_rows
+        writer.close()
+        os.replace(temporary, out)
+    finally:
+        temporary.unlink(missing_ok=True)
+    return rows
+
+
 def main(args) -> int:
     from ..provenance import write_sidecar
-    from ..runs.experiment import run_seeds
+    from ..runs.engine import run_sweep
+    from ..runs.records import EPISODE_ARRAYS
+    from ..runs.spec import make_spec, parse_seeds
+    from ..runs.store import StoreError
     from ..world.grid import load_map
 
-    seeds = parse_seeds(args.seeds)
+    seeds = parse_seeds(args.seeds, "--seeds")
     config = config_from(args)
-    grid = load_map(args.map)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
-    if args.out.suffix != ".csv":
-        raise UsageError(f"--out {args.out}: expected a .csv file")
-    if not args.out.parent.exists():
-        raise UsageError(f"--out {args.out}: folder {args.out.parent} does not exist")
+    if args.batch_seeds < 1:
+        raise UsageError(f"--batch-seeds must be >= 1, got {args.batch_seeds}")
+    sidecar, store = check_output(args.out, args.map)
+    grid = load_map(args.map)
     tracked = None if args.track is None else [parse_pair(text) for text in args.track]
-    checkpoint = args.out.with_name(args.out.name + ".checkpoint")
-    started = time.perf_counter()
     algorithms = list(dict.fromkeys(args.algorithm))
-
-    reported = [-1]
-
-    def progress(done, total):
-        if args.quiet:
-            return
-        label = f"{'+'.join(algorithms)}: {done}/{total} runs"
-        if sys.stderr.isatty():
-            print(f"\r{label}", end="\n" if done == total else "", file=sys.stderr, flush=True)
-        elif done * 10 // total > reported[0]:  # a line per tenth in logs
-            reported[0] = done * 10 // total
-            print(label, file=sys.stderr, flush=True)
-
-    table = run_seeds(algorithms, seeds, config, grid, args.root_seed, tracked,
-                      workers=args.workers, checkpoint_dir=checkpoint, progress=progress)
-    table.to_csv(args.out, index=False)
+    spec = make_spec([grid], algorithms, seeds, config, args.root_seed, tuple(EPISODE_ARRAYS),
+                     tracked, args.batch_seeds, name=args.out.stem)
+    started = time.perf_counter()
+    bar = ProgressBar(f"{'+'.join(algorithms)}", enabled=not args.quiet)
+    try:
+        sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar)
+    except StoreError as error:
+        raise UsageError(str(error)) from None
+    finally:
+        bar.close()
+    rows = write_table(sweep, args.out)
     write_sidecar(args.out, {
         "algorithms": algorithms,
         "seeds": args.seeds,
+        "seed_list": seeds,
         "root_seed": args.root_seed,
-        "tracked_pairs": tracked,
+        "tracked_pairs": [list(p) for p in sweep.tasks[sweep.keys[0][0]].tracked_pairs or ()]
+        if tracked else None,
         "map": str(args.map or PAPER_MAP.name),
         "map_text": grid.to_text(),
         "config": {name: getattr(config, name) for name in Config.names()},
+        "rows": rows,
+        "format": args.out.suffix.lstrip("."),
     })
-    shutil.rmtree(checkpoint, ignore_errors=True)
+    shutil.rmtree(store, ignore_errors=True)
     if not args.quiet:
-        print(f"wrote {args.out} ({len(table)} rows) in {time.perf_counter() - started:.1f} s",
+        print(f"wrote {args.out} ({rows} rows) in {time.perf_counter() - started:.1f} s",
               file=sys.stderr)
     return 0
-
-

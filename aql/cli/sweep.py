@@ -1,13 +1,55 @@
-"""``aql sweep SPEC.yaml``: many runs over maps, readings and seeds (to come)."""
+"""``aql sweep SPEC.yaml --out DIR``: every run of a sweep spec (:mod:`aql.runs.spec`), resumable.
+
+The tasks go to the store ``DIR`` (:mod:`aql.runs.store`) as they finish; a
+rerun of the same command computes only what is missing. At the end the
+whole table, one row per run (map, reading, algorithm, every option, seed,
+results), is written to ``DIR/runs.parquet``. ``--jobs`` local processes by
+default; ``--scheduler local`` runs a Dask LocalCluster in this process,
+``--scheduler tcp://HOST:8786`` a running Dask cluster whose workers see DIR.
+"""
 
 from __future__ import annotations
 
+import sys
+import time
+from pathlib import Path
+
+from . import UsageError
+from .progress import ProgressBar
+
 
 def add_parser(commands) -> None:
-    commands.add_parser("sweep", help="run a sweep spec (to come)")
+    sweep = commands.add_parser("sweep", help="run a sweep spec (maps x readings x algorithms x "
+                                "seeds) into a resumable store")
+    sweep.add_argument("spec", type=Path, help="a sweep spec (YAML), e.g. data/sweeps/readings.yaml")
+    sweep.add_argument("--out", type=Path, required=True, help="the store folder (created)")
+    sweep.add_argument("--jobs", type=int, default=None, help="worker processes (default: every core)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
+                       help="Dask: 'local' for a LocalCluster of --jobs workers, or "
+                            "tcp://HOST:8786 (default: local processes, no Dask)")
+    sweep.add_argument("--seeds", default=None, help="override the spec's seeds (A-B or a,b,c)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
 def main(args) -> int:
-    from . import UsageError
+    from ..runs.engine import run_sweep, write_runs
+    from ..runs.spec import load_spec, parse_seeds
 
-    raise UsageError("aql sweep: not yet available")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out}: exists and is not a folder")
+    spec = load_spec(args.spec)
+    if args.seeds is not None:
+        spec = spec.replace(seeds=parse_seeds(args.seeds, "--seeds"))
+    started = time.perf_counter()
+    bar = ProgressBar(spec.name, enabled=not args.quiet)
+    try:
+        sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)
+    finally:
+        bar.close()
+    path, rows = write_runs(sweep)
+    if not args.quiet:
+        print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points ({len(sweep.tasks)} "
+              f"tasks) in {time.perf_counter() - started:.1f} s -> {path}", file=sys.stderr)
+    return 0

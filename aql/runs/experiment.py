@@ -12,12 +12,8 @@ same seed.
 
 from __future__ import annotations
 
-import hashlib
-import json
-import multiprocessing
-import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
@@ -25,7 +21,6 @@ import numpy as np
 import pandas as pd
 
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, PAPER_TRACKED_PAIRS, Config, ConfigError
-from ..jit import COMPILED_MODULES, source_fingerprint
 from ..learners.protocol import GREEDY_ENDS, OUTCOMES, run_protocol
 from ..world.grid import GridMap, action_index, load_map, state_index
 from ..world.transitions import World, build_world
@@ -152,21 +147,47 @@ def run(
     ``trace_window=(first, last)`` records every step of episodes first..last
     (1-based, inclusive) with the pF each pair was given, for Fig. 2.
     """
-    check_algorithm(algorithm)
     config = config if config is not None else Config()
     if world is None:
         grid = grid if grid is not None else load_map()
         world = build_world(grid, config.slip, config.slip_model)
         where = grid.source
+        warn_if_cap_below_path(grid, config)
     elif grid is not None:
         raise ConfigError("give a map (grid) or a world, not both")
     elif config.slip != 0.0:
         raise ConfigError("slip applies to grid maps; a ready world has its own transitions")
     else:
         where = "the given world"
+    return run_in_world(algorithm, seed, config, world, where, root_seed, tracked_pairs,
+                        trace_window, trace_capacity)
+
+
+def warn_if_cap_below_path(grid: GridMap, config: Config) -> None:
+    """A greedy cap below the map's shortest path can only ever record the cap: say so."""
+    from ..world.grid import shortest_path_length
+
+    shortest = shortest_path_length(grid)
+    if shortest is not None and config.greedy_cap < shortest:
+        warnings.warn(f"greedy_cap={config.greedy_cap} is below the shortest path of "
+                      f"{grid.source} ({shortest} actions): every greedy run will end at the cap",
+                      stacklevel=3)
+
+
+def run_in_world(algorithm: str, seed: int, config: Config, world: World, where: str = "the world",
+                 root_seed: int = DEFAULT_ROOT_SEED,
+                 tracked_pairs: Sequence[tuple[int, int]] | None = None,
+                 trace_window: tuple[int, int] | None = None,
+                 trace_capacity: int = 200_000) -> RunRecord:
+    """:func:`run` in a world already built (its slip, if any, is the world's; ``where`` names it
+    in errors). Many runs of one world build it once and call this."""
+    check_algorithm(algorithm)
     n_states = world.valid.shape[0]
     tracked_pairs = resolve_tracked(tracked_pairs, n_states)
     states, actions = tracked_indices(tracked_pairs, n_states, where)
+    check_memory(run_bytes(config, n_states, trace_capacity if trace_window else 0),
+                 f"one run (episodes={config.episodes}, greedy_cap={config.greedy_cap}"
+                 + (f", trace_capacity={trace_capacity})" if trace_window else ")"))
     first, last = trace_window if trace_window is not None else (0, -1)
     if trace_window is not None and not 1 <= first <= last <= config.episodes:
         raise ConfigError(
@@ -201,22 +222,6 @@ def run(
 
 # --- many seeds ---------------------------------------------------------------
 
-def _run_chunk(args) -> pd.DataFrame:
-    algorithm, seeds, config, grid, root_seed, tracked_pairs = args
-    runs = [run(algorithm, s, config, grid, root_seed, tracked_pairs).episode_columns()
-            for s in seeds]
-    return pd.DataFrame({name: np.concatenate([r[name] for r in runs]) for name in runs[0]})
-
-
-def _chunk_key(algorithm, seeds, config, grid, root_seed, tracked_pairs) -> str:
-    blob = json.dumps(
-        [algorithm, list(map(int, seeds)), asdict(config), grid.to_text(), int(root_seed),
-         [list(p) for p in tracked_pairs], source_fingerprint(COMPILED_MODULES + ("runs/experiment",))],
-        sort_keys=True,
-    )
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
-
-
 def run_seeds(
     algorithm: str | Sequence[str],
     seeds: Iterable[int],
@@ -231,71 +236,56 @@ def run_seeds(
 ) -> pd.DataFrame:
     """The protocol for many seeds, one tidy row per (algorithm, seed, episode).
 
-    ``algorithm`` is 'ql', 'aql' or a list of them. Seeds run in chunks over
-    ``workers`` processes (default: every core). With ``checkpoint_dir``,
-    each finished chunk is written there and reused by a later call with the
-    same inputs, so an interrupted run loses nothing already computed.
-    ``progress(done, total)`` is called as runs finish. The result is the
-    same whatever ``workers`` and ``chunk_size`` are.
+    ``algorithm`` is 'ql', 'aql' or a list of them. Runs through the sweep
+    engine (:func:`aql.runs.engine.run_sweep`): seeds in tasks of
+    ``chunk_size`` over ``workers`` processes (default: every core); with
+    ``checkpoint_dir`` the tasks are stored there and reused by a later call
+    with the same inputs, so an interrupted run loses nothing already
+    computed. ``progress(done, total)`` is called as runs finish. The result
+    is the same whatever ``workers`` and ``chunk_size`` are. Refuses, naming
+    the seeds, a table too large for the memory this machine has.
     """
-    algorithms = [algorithm] if isinstance(algorithm, str) else list(dict.fromkeys(algorithm))
-    for name in algorithms:
-        check_algorithm(name)
+    import pyarrow as pa
+
+    from .engine import run_sweep
+    from .records import EPISODE_ARRAYS
+    from .spec import make_spec
+
     config = config if config is not None else Config()
     grid = grid if grid is not None else load_map()
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ConfigError("no seeds to run")
-    if len(set(seeds)) != len(seeds):
-        raise ConfigError("seeds must not repeat")
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-        raise ConfigError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    algorithms = [algorithm] if isinstance(algorithm, str) else list(dict.fromkeys(algorithm))
     tracked_pairs = resolve_tracked(tracked_pairs, grid.n_states)
     tracked_indices(tracked_pairs, grid.n_states, grid.source)  # fail now, not in a worker
-    tasks = [
-        (name, seeds[i:i + chunk_size], config, grid, root_seed, tracked_pairs)
-        for name in algorithms
-        for i in range(0, len(seeds), chunk_size)
-    ]
-    total = len(algorithms) * len(seeds)
-    results: list[pd.DataFrame | None] = [None] * len(tasks)
-    paths: list[Path | None] = [None] * len(tasks)
-    if checkpoint_dir is not None:
-        checkpoint_dir = Path(checkpoint_dir)
-        checkpoint_dir.mkdir(parents=True, exist_ok=True)
-        for i, task in enumerate(tasks):
-            paths[i] = checkpoint_dir / f"{task[0]}-{_chunk_key(*task)}.pkl"
-            if paths[i].exists():
-                results[i] = pd.read_pickle(paths[i])
-    done = sum(len(tasks[i][1]) for i, r in enumerate(results) if r is not None)
-    if progress:
-        progress(done, total)
+    columns = len(EPISODE_ARRAYS) + 2 * len(tracked_pairs)
+    check_memory(len(algorithms) * len(seeds) * config.episodes * (columns + 3) * 8 * 2,
+                 f"{len(seeds)} seeds x {len(algorithms)} algorithms x {config.episodes} episodes")
+    spec = make_spec([grid], algorithms, seeds, config, root_seed, tuple(EPISODE_ARRAYS),
+                     tracked_pairs, chunk_size)
+    sweep = run_sweep(spec, checkpoint_dir, workers, progress=progress)
+    tables = [table for _, table in sweep.episode_tables()]
+    return pa.concat_tables(tables).to_pandas()
 
-    def finish(i, frame):
-        nonlocal done
-        results[i] = frame
-        if paths[i] is not None:
-            temporary = paths[i].with_suffix(".tmp")
-            frame.to_pickle(temporary)
-            os.replace(temporary, paths[i])
-        done += len(tasks[i][1])
-        if progress:
-            progress(done, total)
 
-    pending = [i for i, r in enumerate(results) if r is None]
-    workers = workers if workers is not None else (os.cpu_count() or 1)
-    if workers <= 1 or len(pending) <= 1:
-        for i in pending:
-            finish(i, _run_chunk(tasks[i]))
-    else:
-        warm_up()  # compile (or load) once here; forked workers inherit it
-        methods = multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = {pool.submit(_run_chunk, tasks[i]): i for i in pending}
-            for future in as_completed(futures):
-                finish(futures[future], future.result())
-    return pd.concat(results, ignore_index=True)
+def run_bytes(config: Config, n_states: int, trace_capacity: int = 0) -> int:
+    """The memory one run allocates (bytes): its tables, per-episode records, greedy path, trace."""
+    tables = 6 * n_states * 4 * 8
+    episodes = config.episodes * (14 * 8 + 2 * 4 * 8)
+    greedy = 2 * (config.greedy_cap + 1) * 8
+    trace = trace_capacity * 6 * 8
+    return tables + episodes + greedy + trace
+
+
+def check_memory(needed: int, what: str) -> None:
+    """Refuse (ConfigError naming ``what``) a result needing more memory than is available."""
+    import psutil
+
+    available = psutil.virtual_memory().available
+    if needed > 0.8 * available:
+        raise ConfigError(f"{what} would need about {needed / 2**30:.1f} GiB of memory, more "
+                          f"than the {available / 2**30:.1f} GiB available; ask for fewer")
 
 
 def warm_up() -> None:

@@ -1,0 +1,448 @@
+"""The one engine for many runs: a sweep's tasks computed on local processes or a Dask cluster.
+
+:func:`run_sweep` takes a checked :class:`~aql.runs.spec.Spec`, writes its
+manifest into the store folder, finds which tasks' partitions are missing
+or bad, computes those (each worker writes its own partition; only a short
+acknowledgement comes back), and returns a :class:`Sweep` that reads the
+table. ``aql run``, ``aql sweep`` and the notebooks' many-seed runs all go
+through it.
+
+What it guarantees:
+
+- The table depends on the spec alone, not on the number of workers, the
+  backend, or the order tasks finish in (a run depends only on its seeds).
+- Interrupted at any moment (Ctrl-C, SIGTERM, SIGKILL, a lost worker), a
+  rerun computes only what is missing and ends with the same table: every
+  partition is renamed into place only when whole, and checked when read.
+- Ctrl-C or SIGTERM stops the workers at once and keeps every finished task;
+  workers die with the main process even when it is killed outright (the
+  kernel's parent-death signal, and a watchdog thread as a fallback).
+- Two sweeps never write one store at once (a lock; the second one is told).
+- Results stream to disk task by task: memory does not grow with the seeds.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from .spec import RESULT_MODULES, Spec, Task
+from .store import (
+    BadPartition,
+    StoreError,
+    check_partition,
+    locked,
+    read_partition,
+    remove_temporaries,
+    write_json,
+    write_partition,
+)
+
+Progress = Callable[[int, int], None]
+
+
+class Interrupted(KeyboardInterrupt):
+    """The sweep was stopped (Ctrl-C or SIGTERM); finished tasks are kept in the store."""
+
+    def __init__(self, done: int, total: int, root: Path, signal_name: str = "SIGINT"):
+        super().__init__(f"interrupted ({signal_name}): {done} of {total} tasks are done and "
+                         f"kept in {root}; rerun the same command to finish")
+        self.done, self.total, self.root, self.signal_name = done, total, root, signal_name
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, turned into an exception so the same clean-up runs as for Ctrl-C."""
+
+
+def _code_fingerprint() -> str:
+    from ..jit import source_fingerprint
+
+    return source_fingerprint(RESULT_MODULES)
+
+
+# --- one task -------------------------------------------------------------------------------
+
+def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[str, int, float]:
+    """Run a task's seeds and write its partition; returns (key, runs, seconds).
+
+    Runs in a worker. ``fingerprint`` is the client's code fingerprint: a
+    worker whose aql differs refuses, rather than store results under a key
+    that does not describe them.
+    """
+    import pyarrow as pa
+
+    from .records import episode_arrays, run_row
+
+    if _code_fingerprint() != fingerprint:
+        raise RuntimeError("this worker's aql code differs from the client's; install the same "
+                           "version on every worker")
+    started = time.perf_counter()
+    rows = []
+    run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
+    for seed in task.seeds:
+        record = run(seed)
+        row = run_row(record)
+        for name, values in episode_arrays(record, task.record_episodes).items():
+            row[f"episode_{name}"] = values
+        rows.append(row)
+    columns = {name: [row.get(name) for row in rows] for name in _ordered_names(rows)}
+    table = pa.table({name: _column(values) for name, values in columns.items()})
+    write_partition(Path(parts), key, task.seeds, table)
+    return key, len(task.seeds), time.perf_counter() - started
+
+
+def _ordered_names(rows) -> list[str]:
+    names = {}
+    for row in rows:
+        for name in row:
+            names.setdefault(name, None)
+    return list(names)
+
+
+def _column(values):
+    import numpy as np
+    import pyarrow as pa
+
+    if values and isinstance(values[0], np.ndarray):
+        return pa.array([np.asarray(v) for v in values])
+    return pa.array(values)
+
+
+# --- local processes ------------------------------------------------------------------------
+
+def _worker_start(parent: int) -> None:
+    """In each worker: leave Ctrl-C to the main process, and die with it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG: killed when the parent dies
+    except (OSError, AttributeError):
+        pass  # not Linux: the watchdog below still ends the worker
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watchdog():
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watchdog, daemon=True).start()
+
+
+def _kill(pool) -> None:
+    for process in list(getattr(pool, "_processes", {}).values()):
+        try:
+            process.kill()
+        except (OSError, AttributeError):
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: str,
+              retries: int = 2) -> None:
+    """Compute ``tasks`` ([(key, task)]) on ``jobs`` local processes (in this one if jobs == 1)."""
+    total = sum(len(t.seeds) for _, t in tasks)
+    done = 0
+    if jobs <= 1 or len(tasks) <= 1:
+        for key, task in tasks:
+            _, runs, _ = compute_task(task, key, str(parts), fingerprint)
+            done += runs
+            progress(done, total)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .experiment import warm_up
+
+    warm_up()  # compile (or load) once here; forked workers inherit it
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    pending = dict(tasks)
+    failures = 0
+    while pending:
+        pool = ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=context,
+                                   initializer=_worker_start, initargs=(os.getpid(),))
+        try:
+            futures = {pool.submit(compute_task, task, key, str(parts), fingerprint): key
+                       for key, task in pending.items()}
+            for future in as_completed(futures):
+                key, runs, _ = future.result()
+                del pending[key]
+                done += runs
+                progress(done, total)
+            pool.shutdown(wait=True)
+        except BrokenProcessPool:
+            _kill(pool)
+            failures += 1
+            if failures > retries:
+                raise RuntimeError(f"a worker process died {failures} times; {len(pending)} "
+                                   "tasks are not done (every finished task is kept: rerun "
+                                   "to go on)") from None
+            print(f"aql: a worker process died; restarting the workers for the "
+                  f"{len(pending)} tasks left", file=sys.stderr)
+        except BaseException:
+            _kill(pool)
+            raise
+
+
+# --- the sweep --------------------------------------------------------------------------------
+
+@dataclass
+class Sweep:
+    """A finished sweep: its spec, its grid points and where their partitions are."""
+
+    root: Path
+    spec: Spec
+    points: list  # [Point]
+    keys: list  # [[task key, ...] per point]
+    tasks: dict  # key -> Task
+
+    @property
+    def parts(self) -> Path:
+        return self.root / "parts"
+
+    def identity(self, point) -> dict:
+        """The columns that say which run a row is: world, reading, algorithm, every option."""
+        from ..config import Config
+
+        columns = {
+            "map": point.source.name, "map_sha": point.source.sha,
+            "family": point.source.family, "reading": point.reading,
+            "algorithm": point.algorithm, "root_seed": self.spec.root_seed,
+        }
+        columns.update({name: getattr(point.config, name) for name in Config.names()})
+        return columns
+
+    def _read(self, key, columns=None):
+        task = self.tasks[key]
+        try:
+            return read_partition(self.parts, key, task.seeds, columns)
+        except BadPartition as bad:  # damaged after the sweep checked it: compute it again
+            print(f"aql: {bad}; recomputing", file=sys.stderr)
+            compute_task(task, key, str(self.parts), _code_fingerprint())
+            return read_partition(self.parts, key, task.seeds, columns)
+
+    def task_tables(self, columns=None):
+        """Per task of every grid point, in order: (point, pyarrow Table of its runs, identity
+        columns first). One task's runs at a time in memory, whatever the number of seeds."""
+        import pyarrow as pa
+
+        for point, keys in zip(self.points, self.keys):
+            identity = self.identity(point)
+            for key in keys:
+                table = self._read(key, columns)
+                n = table.num_rows
+                for i, (name, value) in enumerate(identity.items()):
+                    table = table.add_column(i, name, pa.array([value] * n))
+                yield point, table
+
+    def point_tables(self, columns=None):
+        """Per grid point, in order: (point, pyarrow Table of all its runs)."""
+        import pyarrow as pa
+
+        current, chunks = None, []
+        for point, table in self.task_tables(columns):
+            if chunks and point is not current:
+                yield current, pa.concat_tables(chunks, promote_options="default")
+                chunks = []
+            current = point
+            chunks.append(table)
+        if chunks:
+            yield current, pa.concat_tables(chunks, promote_options="default")
+
+    def table(self, columns=None, episodes=False):
+        """Every run as one pandas DataFrame (identity columns first); ``columns`` restricts the
+        result columns read; per-episode list columns only with ``episodes=True``."""
+        import pandas as pd
+
+        frames = []
+        for _, table in self.point_tables(columns):
+            if not episodes:
+                table = table.drop_columns([c for c in table.column_names if c.startswith("episode_")])
+            frames.append(table.to_pandas())
+        return pd.concat(frames, ignore_index=True)
+
+    def episode_tables(self):
+        """Per task, in order: (point, its runs as tidy rows, one per (seed, episode))."""
+        for point, table in self.task_tables():
+            yield point, explode_episodes(table)
+
+
+def explode_episodes(table):
+    """One row per (run, episode) from a table with ``episode_*`` list columns; codes of
+    ``outcome`` and ``greedy_end`` become their names."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    from .records import EPISODE_CODES
+
+    lists = [c for c in table.column_names if c.startswith("episode_")]
+    if not lists:
+        raise ValueError("this sweep recorded no per-episode arrays (spec: record_episodes)")
+    first = table.column(lists[0]).combine_chunks()
+    parents = pc.list_parent_indices(first)
+    lengths = pc.list_value_length(first).to_numpy(zero_copy_only=False)
+    columns = {"algorithm": pc.take(table.column("algorithm"), parents),
+               "seed": pc.take(table.column("seed"), parents),
+               "episode": pa.array(np.concatenate([np.arange(1, n + 1) for n in lengths]))}
+    for name in lists:
+        values = pc.list_flatten(table.column(name).combine_chunks())
+        short = name.removeprefix("episode_")
+        if short in EPISODE_CODES:
+            values = pa.array(np.array(EPISODE_CODES[short], dtype=object)[values.to_numpy()])
+        columns[short] = values
+    return pa.table(columns)
+
+
+def plan(spec: Spec):
+    """The grid points, the task keys of each, and the distinct tasks (key -> Task), in order."""
+    points = spec.points()
+    keys, tasks = [], {}
+    for point in points:
+        point_keys = []
+        for task in spec.tasks_of(point):
+            key = task.key()
+            tasks.setdefault(key, task)
+            point_keys.append(key)
+        keys.append(point_keys)
+    return points, keys, tasks
+
+
+def _manifest(spec: Spec, points, keys) -> dict:
+    return {
+        "name": spec.name, "spec_file": spec.path, "spec": spec.text,
+        "points": [{"map": p.source.name, "map_sha": p.source.sha, "family": p.source.family,
+                    "reading": p.reading, "options": dict(p.options), "algorithm": p.algorithm,
+                    "tasks": k} for p, k in zip(points, keys)],
+    }
+
+
+def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None,
+              scheduler: str | None = None, progress: Progress | None = None) -> Sweep:
+    """Compute every missing task of ``spec`` into the store ``out`` and return the sweep.
+
+    ``jobs``: worker processes (default: every core). ``scheduler``: None for
+    local processes, ``"local"`` for an in-process Dask LocalCluster of
+    ``jobs`` workers, or a Dask scheduler address (``tcp://host:8786``; its
+    workers must see ``out`` at the same path). ``out`` None: a temporary
+    folder (nothing kept). ``progress(done_runs, total_runs)`` as tasks finish.
+    """
+    if out is None:
+        import tempfile
+
+        holder = tempfile.TemporaryDirectory(prefix="aql-sweep-")
+        root = Path(holder.name)
+    else:
+        holder, root = None, Path(out)
+        if root.exists() and not root.is_dir():
+            raise StoreError(f"{root}: exists and is not a folder")
+    jobs = jobs if jobs is not None else (os.cpu_count() or 1)
+    if jobs < 1:
+        raise StoreError(f"jobs must be >= 1, got {jobs}")
+    progress = progress or (lambda done, total: None)
+    points, keys, tasks = plan(spec)
+    fingerprint = _code_fingerprint()
+    parts = root / "parts"
+    with locked(root):
+        write_json(root / "manifest.json", _manifest(spec, points, keys))
+        remove_temporaries(parts)
+        missing = []
+        for key, task in tasks.items():
+            try:
+                check_partition(parts, key, task.seeds)
+            except BadPartition as bad:
+                if bad.reason != "missing":
+                    print(f"aql: {bad}; recomputing", file=sys.stderr)
+                    bad.path.unlink(missing_ok=True)
+                missing.append((key, task))
+        total = sum(len(t.seeds) for t in tasks.values())
+        already = total - sum(len(t.seeds) for _, t in missing)
+        progress(already, total)
+        report = lambda done, _total: progress(already + done, total)  # noqa: E731
+        previous = signal.getsignal(signal.SIGTERM)
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, _raise_terminated)
+        try:
+            if scheduler is None:
+                run_local(missing, parts, jobs, report, fingerprint)
+            else:
+                from .distributed import run_dask
+
+                run_dask(missing, parts, scheduler, jobs, report, fingerprint)
+        except KeyboardInterrupt as stop:
+            finished = sum(1 for key, task in missing if _is_done(parts, key, task))
+            name = "SIGTERM" if isinstance(stop, Terminated) else "SIGINT"
+            raise Interrupted(len(tasks) - len(missing) + finished, len(tasks), root, name) from None
+        finally:
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGTERM, previous)
+    sweep = Sweep(root, spec, points, keys, tasks)
+    sweep._holder = holder  # keep a temporary store alive as long as the sweep
+    return sweep
+
+
+def _is_done(parts, key, task) -> bool:
+    try:
+        check_partition(parts, key, task.seeds)
+        return True
+    except BadPartition:
+        return False
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def open_sweep(root: str | Path, spec: Spec) -> Sweep:
+    """The sweep of ``spec`` in the store ``root`` without computing (every task must be there)."""
+    root = Path(root)
+    points, keys, tasks = plan(spec)
+    missing = [k for k, t in tasks.items() if not _is_done(root / "parts", k, t)]
+    if missing:
+        raise StoreError(f"{root}: {len(missing)} of {len(tasks)} tasks are not done; run the "
+                         "sweep to finish them")
+    return Sweep(root, spec, points, keys, tasks)
+
+
+def write_runs(sweep: Sweep, path: str | Path | None = None) -> tuple[Path, int]:
+    """Write the sweep's per-run table (no per-episode arrays) to ``path`` (default
+    ``<store>/runs.parquet``), one point at a time, atomically; returns (path, rows)."""
+    import pyarrow.parquet as pq
+
+    path = Path(path) if path is not None else sweep.root / "runs.parquet"
+    temporary = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    writer, rows, schema = None, 0, None
+    try:
+        for _, table in sweep.point_tables():
+            table = table.drop_columns([c for c in table.column_names if c.startswith("episode_")])
+            if writer is None:
+                schema = table.schema
+                writer = pq.ParquetWriter(temporary, schema, compression="zstd")
+            writer.write_table(table.cast(schema) if table.schema != schema else table)
+            rows += table.num_rows
+        writer.close()
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+    return path, rows
+
+
+def load_runs(store: str | Path):
+    """The per-run table a sweep wrote to ``<store>/runs.parquet``, as a DataFrame."""
+    import pandas as pd
+
+    path = Path(store) / "runs.parquet"
+    if not path.exists():
+        raise StoreError(f"{store}: no runs.parquet (run the sweep to the end first)")
+    return pd.read_parquet(path)

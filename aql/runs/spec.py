@@ -1,0 +1,557 @@
+"""A sweep spec: which maps, readings, algorithms and seeds to run, read from YAML and checked.
+
+A spec (``data/sweeps/*.yaml`` holds the ones behind the notebooks)::
+
+    name: readings_reconstruction      # a label (default: the file's name)
+    description: ...                   # free text
+    maps:                              # at least one; each entry one of
+      - fig3_reconstruction            #   a map shipped in aql/maps (its name), or a
+      - ../maps/variant.txt            #   map file, relative to the spec's folder
+      - {glob: "generated/*.txt"}      #   every file a glob (relative, sorted) matches
+      - {generate: {count: 50, root_seed: 7, families: [walls, mixed]}}  # aql.world.mapgen
+      - {gym: {id: FrozenLake-v1, kwargs: {map_name: 8x8}, failure: hole}}  # aql.world.external
+    algorithms: [ql, aql]              # Table I, Table II
+    seeds: 0-199                       # "A-B", a list, or {first: 0, count: 200}
+    root_seed: 2008
+    episodes: 500
+    readings:                          # optional: named sets of options, run one after another
+      - {name: default}
+      - {name: "#3 fail does not end the episode", fail_ends_episode: false}
+    options:                           # any aql.Config field; a list is swept: the Cartesian
+      q_normal_on_fail: [false, true]  # product of every list, within each reading
+    record_episodes: [greedy_steps]    # per-episode arrays to keep (aql.runs.records.EPISODE_ARRAYS)
+    track: [[394, 1], [67, 1]]         # pairs whose updates are counted (default: Fig. 5's four)
+    batch_seeds: 50                    # seeds per task (a task is the unit of work and of storage)
+
+An unknown key, a value of the wrong type, an empty list (an empty grid) or a
+Config value out of range is rejected before anything runs, with a message
+naming the key. :func:`load_spec` reads a file, :func:`parse_spec` a dict.
+"""
+
+from __future__ import annotations
+
+import glob as globbing
+import hashlib
+import itertools
+import json
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config, ConfigError
+from ..paths import MAPS_DIR
+
+
+class SpecError(ValueError):
+    """A sweep spec that cannot be run; the message names the file and the key."""
+
+
+KEYS = {
+    "name": "a label for the sweep",
+    "description": "free text",
+    "maps": "the worlds to run on (a list)",
+    "algorithms": "ql and/or aql (a list)",
+    "seeds": "'A-B', a list of seeds, or {first, count}",
+    "root_seed": "the root of every seed's streams",
+    "episodes": "training episodes per run",
+    "readings": "named sets of Config options (a list of mappings with 'name')",
+    "options": "Config options; a list value is swept",
+    "record_episodes": "per-episode arrays to keep (a list)",
+    "track": "pairs (paper numbering) whose updates to count, e.g. [[394, 1]]",
+    "batch_seeds": "seeds per task",
+}
+
+
+def parse_seeds(value, where: str = "seeds") -> list[int]:
+    """'A-B' (inclusive), 'a,b,c', a list of ints, or {first, count}: non-negative, no repeats."""
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - {"first", "count"})
+        if unknown:
+            raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: first, count)")
+        first, count = value.get("first", 0), value.get("count")
+        if not _is_int(first) or not _is_int(count) or first < 0 or count < 1:
+            raise SpecError(f"{where}: first must be an integer >= 0 and count >= 1, got {value}")
+        return list(range(first, first + count))
+    if isinstance(value, list):
+        seeds = value
+    elif isinstance(value, str):
+        text = value.strip()
+        try:
+            if "-" in text and "," not in text:
+                first, last = (int(part) for part in text.split("-"))
+            else:
+                first, last, seeds = None, None, [int(part) for part in text.split(",")]
+        except ValueError:
+            raise SpecError(
+                f"{where}: {text!r}: expected a range A-B or a comma list of integers") from None
+        if first is not None:
+            if first < 0 or last < first:
+                raise SpecError(f"{where}: {text}: a range A-B needs 0 <= A <= B")
+            return list(range(first, last + 1))
+    elif _is_int(value):
+        seeds = [value]
+    else:
+        raise SpecError(f"{where}: expected 'A-B', a list or {{first, count}}, got {value!r}")
+    if not seeds:
+        raise SpecError(f"{where}: no seeds (an empty list)")
+    if not all(_is_int(s) and s >= 0 for s in seeds):
+        raise SpecError(f"{where}: seeds must be non-negative integers, got {seeds!r}")
+    if len(set(seeds)) != len(seeds):
+        raise SpecError(f"{where}: a seed is repeated")
+    return [int(s) for s in seeds]
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+# --- the worlds -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MapSource:
+    """A grid map: its text is what identifies it (the name is a label)."""
+
+    name: str
+    text: str
+    family: str = ""  # the generator's family, for generated maps
+    path: str = ""  # where it was read from, if a file
+
+    @property
+    def sha(self) -> str:
+        return hashlib.sha256(self.text.encode()).hexdigest()[:12]
+
+    def key_data(self) -> dict:
+        return {"kind": "map", "text": self.text}
+
+    def grid(self):
+        from ..world.grid import parse_map
+
+        return parse_map(self.text, self.path or self.name)
+
+    def runner(self, algorithm, config, root_seed, tracked_pairs):
+        """``run(seed) -> RunRecord`` for many seeds of one config: the world is built once."""
+        from ..world.transitions import build_world
+        from .experiment import run_in_world, warn_if_cap_below_path
+
+        grid = self.grid()
+        warn_if_cap_below_path(grid, config)
+        world = build_world(grid, config.slip, config.slip_model)
+        return lambda seed: run_in_world(algorithm, seed, config, world, grid.source, root_seed,
+                                         tracked_pairs)
+
+
+@dataclass(frozen=True)
+class GymSource:
+    """A Gymnasium environment with a transition table (FrozenLake, CliffWalking)."""
+
+    name: str
+    env_id: str
+    kwargs: tuple = ()  # sorted (key, value) pairs
+    failure: str = ""  # the rule that says which transitions are failures
+    family: str = "gymnasium"
+    path: str = ""
+
+    @property
+    def sha(self) -> str:
+        return hashlib.sha256(json.dumps(self.key_data(), sort_keys=True).encode()).hexdigest()[:12]
+
+    def key_data(self) -> dict:
+        return {"kind": "gym", "id": self.env_id, "kwargs": [list(kv) for kv in self.kwargs],
+                "failure": self.failure}
+
+    def world(self):
+        from ..world.external import world_from_spec
+
+        return world_from_spec(self.env_id, dict(self.kwargs), self.failure)
+
+    def runner(self, algorithm, config, root_seed, tracked_pairs):
+        """``run(seed) -> RunRecord`` for many seeds of one config: the world is built once."""
+        from .experiment import run_in_world
+
+        if config.slip != 0.0:
+            raise ConfigError("slip applies to grid maps; a Gymnasium world has its own transitions")
+        world = self.world()
+        return lambda seed: run_in_world(algorithm, seed, config, world, self.name, root_seed,
+                                         tracked_pairs)
+
+
+def _header_family(text: str) -> str:
+    """The ``# family: NAME`` line of a generated map's header, if any."""
+    for line in text.splitlines():
+        stripped = line.strip()
+        if not stripped.startswith("#"):
+            break
+        key, _, value = stripped.lstrip("#").partition(":")
+        if key.strip() == "family":
+            return value.strip()
+    return ""
+
+
+def _read_map(path: Path, where: str) -> MapSource:
+    from ..world.grid import MapError, load_map
+
+    try:
+        grid = load_map(path)
+    except MapError as error:
+        raise SpecError(f"{where}: {error}") from None
+    text = path.read_text(encoding="utf-8")
+    return MapSource(path.stem, grid.to_text(), _header_family(text), str(path))
+
+
+def resolve_maps(entries, base: Path, where: str = "maps") -> list:
+    """The spec's ``maps`` list as world sources, in order; names must be unique."""
+    if not isinstance(entries, list) or not entries:
+        raise SpecError(f"{where}: expected a non-empty list of maps")
+    sources = []
+    for i, entry in enumerate(entries):
+        here = f"{where}[{i}]"
+        if isinstance(entry, str):
+            path = base / entry
+            builtin = MAPS_DIR / f"{entry}.txt"
+            if path.is_file():
+                sources.append(_read_map(path, here))
+            elif "/" not in entry and builtin.is_file():
+                sources.append(_read_map(builtin, here))
+            else:
+                raise SpecError(f"{here}: no map file {path} and no built-in map {entry!r} "
+                                f"(built-in: {', '.join(p.stem for p in sorted(MAPS_DIR.glob('*.txt')))})")
+        elif isinstance(entry, dict) and len(entry) == 1 and "glob" in entry:
+            pattern = entry["glob"]
+            if not isinstance(pattern, str):
+                raise SpecError(f"{here}.glob: expected a pattern (text), got {pattern!r}")
+            matches = sorted(globbing.glob(str(base / pattern)))
+            if not matches:
+                raise SpecError(f"{here}.glob: {pattern!r} matches no file under {base}")
+            sources += [_read_map(Path(m), here) for m in matches]
+        elif isinstance(entry, dict) and len(entry) == 1 and "generate" in entry:
+            sources += _generated(entry["generate"], f"{here}.generate")
+        elif isinstance(entry, dict) and len(entry) == 1 and "gym" in entry:
+            sources.append(_gym(entry["gym"], f"{here}.gym"))
+        else:
+            raise SpecError(f"{here}: expected a map name or path, or one of {{glob: ...}}, "
+                            f"{{generate: ...}}, {{gym: ...}}; got {entry!r}")
+    names = [s.name for s in sources]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise SpecError(f"{where}: two maps are named {repeated[0]!r}; names must be unique")
+    return sources
+
+
+def _generated(block, where: str) -> list[MapSource]:
+    if not isinstance(block, dict):
+        raise SpecError(f"{where}: expected a mapping with count, root_seed and families")
+    unknown = sorted(set(block) - {"count", "root_seed", "families"})
+    if unknown:
+        raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: count, root_seed, families)")
+    count, root_seed = block.get("count"), block.get("root_seed", 0)
+    if not _is_int(count) or count < 1:
+        raise SpecError(f"{where}.count: expected an integer >= 1, got {count!r}")
+    if not _is_int(root_seed) or root_seed < 0:
+        raise SpecError(f"{where}.root_seed: expected an integer >= 0, got {root_seed!r}")
+    from ..world import mapgen
+
+    families = block.get("families", list(mapgen.FAMILIES))
+    if not isinstance(families, list) or not families:
+        raise SpecError(f"{where}.families: expected a non-empty list of family names")
+    for name in families:
+        if name not in mapgen.FAMILIES:
+            raise SpecError(f"{where}.families: unknown family {name!r} "
+                            f"(known: {', '.join(mapgen.FAMILIES)})")
+    return [MapSource(f"{g.family}_{g.index:03d}", g.grid.to_text(), g.family, "generated")
+            for g in mapgen.generate(count, root_seed, families)]
+
+
+def _gym(block, where: str) -> GymSource:
+    if not isinstance(block, dict) or "id" not in block:
+        raise SpecError(f"{where}: expected a mapping with id (and kwargs, failure, name)")
+    unknown = sorted(set(block) - {"id", "kwargs", "failure", "name"})
+    if unknown:
+        raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: id, kwargs, failure, name)")
+    kwargs = block.get("kwargs", {})
+    if not isinstance(kwargs, dict):
+        raise SpecError(f"{where}.kwargs: expected a mapping, got {kwargs!r}")
+    frozen = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in kwargs.items()))
+    source = GymSource(str(block.get("name", block["id"])), str(block["id"]), frozen,
+                       str(block.get("failure", "")))
+    try:
+        source.world()
+    except Exception as error:  # noqa: BLE001 - any reason the env cannot be built
+        raise SpecError(f"{where}: cannot build {block['id']}: {error}") from None
+    return source
+
+
+# --- the grid of runs ---------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Point:
+    """One cell of the grid: a world, a reading (options), an algorithm."""
+
+    source: Any  # MapSource or GymSource
+    reading: str
+    options: tuple  # sorted (name, value) pairs set by the spec
+    config: Config
+    algorithm: str
+
+
+@dataclass(frozen=True)
+class Task:
+    """The unit of work and of storage: one world, config, algorithm and a batch of seeds."""
+
+    source: Any
+    config: Config  # canonical for the algorithm (options that cannot change it at default)
+    algorithm: str
+    seeds: tuple[int, ...]
+    root_seed: int
+    tracked_pairs: tuple[tuple[int, int], ...] | None
+    record_episodes: tuple[str, ...]
+
+    def key(self) -> str:
+        from ..jit import source_fingerprint
+
+        blob = json.dumps({
+            "world": self.source.key_data(), "config": asdict(self.config),
+            "algorithm": self.algorithm, "seeds": list(self.seeds), "root_seed": self.root_seed,
+            "tracked": None if self.tracked_pairs is None else [list(p) for p in self.tracked_pairs],
+            "episodes": list(self.record_episodes), "code": source_fingerprint(RESULT_MODULES),
+        }, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+# The modules whose code decides what a task computes: an edit to any starts new partitions.
+RESULT_MODULES = ("config", "learners/equations", "learners/protocol", "world/transitions",
+                  "world/grid", "runs/experiment", "runs/records", "analysis/convergence")
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    description: str
+    sources: tuple
+    algorithms: tuple[str, ...]
+    seeds: tuple[int, ...]
+    root_seed: int
+    readings: tuple[tuple[str, tuple], ...]  # (name, sorted (option, value) pairs)
+    options: tuple[tuple[str, tuple], ...]  # (option, values swept)
+    record_episodes: tuple[str, ...]
+    tracked_pairs: tuple[tuple[int, int], ...] | None
+    batch_seeds: int
+    path: str = ""
+    text: dict = field(default_factory=dict, compare=False)  # the spec as read
+
+    def points(self) -> list[Point]:
+        """Every (world, reading x option combination, algorithm), in a fixed order."""
+        names = [name for name, _ in self.options]
+        combos = list(itertools.product(*[values for _, values in self.options])) or [()]
+        points = []
+        for source in self.sources:
+            for reading, fixed in self.readings:
+                for combo in combos:
+                    options = tuple(sorted(dict(fixed, **dict(zip(names, combo))).items()))
+                    config = Config().replace(**dict(options))
+                    for algorithm in self.algorithms:
+                        points.append(Point(source, reading, options, config, algorithm))
+        return points
+
+    def tasks_of(self, point: Point) -> list[Task]:
+        """The tasks of one point: its seeds in batches of ``batch_seeds``."""
+        seeds = self.seeds
+        return [Task(point.source, point.config.canonical(point.algorithm), point.algorithm,
+                     tuple(seeds[i:i + self.batch_seeds]), self.root_seed, self.tracked_pairs,
+                     self.record_episodes)
+                for i in range(0, len(seeds), self.batch_seeds)]
+
+    def replace(self, **changes) -> "Spec":
+        """The same spec with some fields changed (e.g. ``seeds=range(20)``), checked again."""
+        if "seeds" in changes:
+            changes["seeds"] = tuple(parse_seeds(list(changes["seeds"])))
+        return replace(self, **changes)
+
+
+def _option_values(name, value, where):
+    values = value if isinstance(value, list) else [value]
+    if not values:
+        raise SpecError(f"{where}.{name}: an empty list makes the grid empty")
+    checked = []
+    for v in values:
+        try:
+            if name not in Config.names():
+                raise ConfigError(f"unknown option {name!r}; known: {', '.join(Config.names())}")
+            Config().replace(**{name: v})
+        except ConfigError as error:
+            raise SpecError(f"{where}.{name}: {error}") from None
+        checked.append(v)
+    if len(set(map(repr, checked))) != len(checked):
+        raise SpecError(f"{where}.{name}: a value is repeated")
+    return tuple(checked)
+
+
+def parse_spec(data, path: str | Path | None = None) -> Spec:
+    """Check a spec (a dict as read from YAML) and resolve its maps; :class:`SpecError` if bad."""
+    label = str(path) if path else "<spec>"
+    base = Path(path).parent if path else Path.cwd()
+    try:
+        return _parse(data, label, base, path)
+    except SpecError as error:
+        raise SpecError(f"{label}: {error}") from None
+
+
+def _parse(data, label, base, path) -> Spec:
+    if not isinstance(data, dict):
+        raise SpecError("expected a mapping of keys (name, maps, algorithms, seeds, ...)")
+    unknown = sorted(set(data) - set(KEYS))
+    if unknown:
+        raise SpecError(f"unknown key {unknown[0]!r} (known: {', '.join(KEYS)})")
+    for key in ("maps", "algorithms", "seeds"):
+        if key not in data:
+            raise SpecError(f"missing key {key!r} ({KEYS[key]})")
+    name = data.get("name", Path(path).stem if path else "sweep")
+    if not isinstance(name, str) or not name or "/" in name:
+        raise SpecError(f"name: expected a non-empty label without '/', got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise SpecError(f"description: expected text, got {description!r}")
+
+    algorithms = data["algorithms"]
+    if isinstance(algorithms, str):
+        algorithms = [algorithms]
+    if not isinstance(algorithms, list) or not algorithms:
+        raise SpecError("algorithms: expected a non-empty list of ql and/or aql")
+    for a in algorithms:
+        if a not in ALGORITHMS:
+            raise SpecError(f"algorithms: unknown algorithm {a!r} (known: {', '.join(ALGORITHMS)})")
+    if len(set(algorithms)) != len(algorithms):
+        raise SpecError("algorithms: an algorithm is repeated")
+
+    seeds = parse_seeds(data["seeds"])
+    root_seed = data.get("root_seed", DEFAULT_ROOT_SEED)
+    if not _is_int(root_seed) or root_seed < 0:
+        raise SpecError(f"root_seed: expected an integer >= 0, got {root_seed!r}")
+    batch = data.get("batch_seeds", 50)
+    if not _is_int(batch) or batch < 1:
+        raise SpecError(f"batch_seeds: expected an integer >= 1, got {batch!r}")
+
+    options = data.get("options", {}) or {}
+    if not isinstance(options, dict):
+        raise SpecError(f"options: expected a mapping of Config options, got {options!r}")
+    if "episodes" in data:
+        if "episodes" in options:
+            raise SpecError("episodes: given twice (as a key and in options)")
+        options = dict(options, episodes=data["episodes"])
+    swept = tuple((n, _option_values(n, v, "options")) for n, v in options.items())
+
+    readings_data = data.get("readings", [{"name": "default"}])
+    if not isinstance(readings_data, list) or not readings_data:
+        raise SpecError("readings: expected a non-empty list of mappings, each with a name")
+    readings = []
+    for i, reading in enumerate(readings_data):
+        where = f"readings[{i}]"
+        if not isinstance(reading, dict) or not isinstance(reading.get("name"), str):
+            raise SpecError(f"{where}: expected a mapping with a name (text), got {reading!r}")
+        fixed = {k: v for k, v in reading.items() if k != "name"}
+        for n, v in fixed.items():
+            if isinstance(v, list):
+                raise SpecError(f"{where}.{n}: a reading sets one value; sweep lists in options")
+            _option_values(n, v, where)
+            if n in options:
+                raise SpecError(f"{where}.{n}: also set in options; set it in one place")
+        readings.append((reading["name"], tuple(sorted(fixed.items()))))
+    names = [r for r, _ in readings]
+    if len(set(names)) != len(names):
+        raise SpecError("readings: two readings have the same name")
+
+    record = data.get("record_episodes", [])
+    from .records import EPISODE_ARRAYS
+
+    if not isinstance(record, list):
+        raise SpecError(f"record_episodes: expected a list, got {record!r}")
+    for r in record:
+        if r not in EPISODE_ARRAYS:
+            raise SpecError(f"record_episodes: unknown array {r!r} (known: {', '.join(EPISODE_ARRAYS)})")
+
+    tracked = data.get("track")
+    if tracked is not None:
+        if not isinstance(tracked, list) or not all(
+                isinstance(p, list) and len(p) == 2 and all(_is_int(x) for x in p) for p in tracked):
+            raise SpecError(f"track: expected a list of [state, action] pairs, got {tracked!r}")
+        tracked = tuple((int(s), int(a)) for s, a in tracked)
+
+    sources = tuple(resolve_maps(data["maps"], base))
+    spec = Spec(str(name), description, sources, tuple(algorithms), tuple(seeds), int(root_seed),
+                tuple(readings), swept, tuple(record), tracked, int(batch), str(path or ""), data)
+    try:
+        spec.points()  # every combination must make a valid Config (p_min < p_max, ...)
+    except ConfigError as error:
+        raise SpecError(f"options: a combination of the readings and options is invalid: {error}") from None
+    return spec
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and check a spec file (YAML)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SpecError(f"{path}: no such spec file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise SpecError(f"{path}: cannot read ({error.__class__.__name__})") from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
+        raise SpecError(f"{path}{where}: not valid YAML ({getattr(error, 'problem', error)})") from None
+    return parse_spec(data, path)
+
+
+def map_source(grid) -> MapSource:
+    """A :class:`MapSource` of a parsed map (aql.world.grid.GridMap)."""
+    name = Path(grid.source).stem if grid.source and not grid.source.startswith("<") else "map"
+    return MapSource(name, grid.to_text(), _header_family_of(grid.source), grid.source)
+
+
+def _header_family_of(path: str) -> str:
+    try:
+        return _header_family(Path(path).read_text(encoding="utf-8")) if path else ""
+    except (OSError, UnicodeDecodeError, ValueError):
+        return ""
+
+
+def make_spec(sources, algorithms, seeds, config: Config | None = None,
+              root_seed: int = DEFAULT_ROOT_SEED, record_episodes=(), tracked_pairs=None,
+              batch_seeds: int = 50, name: str = "runs", readings=None) -> Spec:
+    """A spec from Python objects: maps (GridMap or MapSource), one config (or named
+    ``readings``: [(name, {option: value})]), algorithms, seeds. Checked as a file's would be."""
+    from .records import EPISODE_ARRAYS
+
+    config = config if config is not None else Config()
+    defaults = Config()
+    changed = {n: getattr(config, n) for n in Config.names() if getattr(config, n) != getattr(defaults, n)}
+    if readings is None:
+        readings = [("config", changed)]
+    elif changed:
+        raise SpecError("give either a config or readings, not both")
+    algorithms = [algorithms] if isinstance(algorithms, str) else list(algorithms)
+    for a in algorithms:
+        if a not in ALGORITHMS:
+            raise ConfigError(f"algorithm must be one of {', '.join(ALGORITHMS)}, got {a!r}")
+    if len(set(algorithms)) != len(algorithms) or not algorithms:
+        raise ConfigError("algorithms: give each of ql, aql at most once, at least one")
+    for r in record_episodes:
+        if r not in EPISODE_ARRAYS:
+            raise SpecError(f"record_episodes: unknown array {r!r} (known: {', '.join(EPISODE_ARRAYS)})")
+    if not _is_int(batch_seeds) or batch_seeds < 1:
+        raise ConfigError(f"batch_seeds must be a positive integer, got {batch_seeds!r}")
+    if not _is_int(root_seed) or root_seed < 0:
+        raise ConfigError(f"root seed must be a non-negative integer, got {root_seed!r}")
+    sources = tuple(s if isinstance(s, (MapSource, GymSource)) else map_source(s) for s in sources)
+    tracked = None if tracked_pairs is None else tuple((int(s), int(a)) for s, a in tracked_pairs)
+    try:
+        seeds = tuple(parse_seeds([int(s) for s in seeds]))
+    except SpecError as error:
+        raise ConfigError(str(error)) from None
+    checked = []
+    for label, options in readings:
+        Config().replace(**options)  # every value checked
+        checked.append((label, tuple(sorted(options.items()))))
+    return Spec(name, "", sources, tuple(algorithms), seeds, int(root_seed), tuple(checked), (),
+                tuple(record_episodes), tracked, int(batch_seeds))
