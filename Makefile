@@ -6,11 +6,11 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 SEEDS ?= 0-999
 
-.PHONY: reproduce test benchmark clean
+.PHONY: reproduce test benchmark lock clean
 
-$(STAMP): environment.txt pyproject.toml
+$(STAMP): environment.txt requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt -c requirements.lock
 	touch $(STAMP)
 
 ## The main job: every notebook through papermill (data/, figures/, notebooks/), then the headline table.
@@ -26,6 +26,13 @@ test: $(STAMP)
 
 benchmark: $(STAMP)
 	$(PY) benchmarks/speed.py
+
+## Regenerate requirements.lock: environment.txt into a fresh venv (build/lock-venv), then pip freeze.
+lock:
+	$(PYTHON) -m venv --clear build/lock-venv
+	build/lock-venv/bin/python -m pip install --quiet --disable-pip-version-check -r environment.txt
+	{ sed '/^[^#]/,$$d' requirements.lock; build/lock-venv/bin/python -m pip freeze --exclude-editable; } > build/requirements.lock
+	mv build/requirements.lock requirements.lock
 
 clean:
 	rm -rf build
