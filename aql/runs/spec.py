@@ -9,7 +9,7 @@ A spec (``data/sweeps/*.yaml`` holds the ones behind the notebooks)::
       - ../maps/variant.txt            #   map file, relative to the spec's folder
       - {glob: "generated/*.txt"}      #   every file a glob (relative, sorted) matches
       - {generate: {count: 50, root_seed: 7, families: [walls, mixed]}}  # aql.world.mapgen
-      - {gym: {id: FrozenLake-v1, kwargs: {map_name: 8x8}, failure: hole}}  # aql.world.external
+      - {gym: {id: FrozenLake-v1, kwargs: {map_name: 8x8}}}  # aql.world.external.world_from_spec
     algorithms: [ql, aql]              # Table I, Table II
     seeds: 0-199                       # "A-B", a list, or {first: 0, count: 200}
     root_seed: 2008
@@ -149,7 +149,6 @@ class GymSource:
     name: str
     env_id: str
     kwargs: tuple = ()  # sorted (key, value) pairs
-    failure: str = ""  # the rule that says which transitions are failures
     family: str = "gymnasium"
     path: str = ""
 
@@ -158,20 +157,32 @@ class GymSource:
         return hashlib.sha256(json.dumps(self.key_data(), sort_keys=True).encode()).hexdigest()[:12]
 
     def key_data(self) -> dict:
-        return {"kind": "gym", "id": self.env_id, "kwargs": [list(kv) for kv in self.kwargs],
-                "failure": self.failure}
+        return {"kind": "gym", "id": self.env_id, "kwargs": [list(kv) for kv in self.kwargs]}
 
-    def world(self):
+    def external(self):
         from ..world.external import world_from_spec
 
-        return world_from_spec(self.env_id, dict(self.kwargs), self.failure)
+        return world_from_spec(self.env_id, dict(self.kwargs))
+
+    def world(self):
+        return self.external().world
+
+    def check(self, config: Config) -> None:
+        """Refuse a config that contradicts the environment's conventions (say, a CliffWalking
+        run whose cliff ends the episode) or asks for a slip (the table has its own)."""
+        if config.slip != 0.0:
+            raise ConfigError(f"{self.name}: slip applies to grid maps; a Gymnasium world has "
+                              "its own transitions")
+        for name, value in self.external().config_changes.items():
+            if getattr(config, name) != value:
+                raise ConfigError(f"{self.name} needs {name}={value}: set it in the spec's "
+                                  "options or readings")
 
     def runner(self, algorithm, config, root_seed, tracked_pairs):
         """``run(seed) -> RunRecord`` for many seeds of one config: the world is built once."""
         from .experiment import run_in_world
 
-        if config.slip != 0.0:
-            raise ConfigError("slip applies to grid maps; a Gymnasium world has its own transitions")
+        self.check(config)
         world = self.world()
         return lambda seed: run_in_world(algorithm, seed, config, world, self.name, root_seed,
                                          tracked_pairs)
@@ -265,16 +276,15 @@ def _generated(block, where: str) -> list[MapSource]:
 
 def _gym(block, where: str) -> GymSource:
     if not isinstance(block, dict) or "id" not in block:
-        raise SpecError(f"{where}: expected a mapping with id (and kwargs, failure, name)")
-    unknown = sorted(set(block) - {"id", "kwargs", "failure", "name"})
+        raise SpecError(f"{where}: expected a mapping with id (and kwargs, name)")
+    unknown = sorted(set(block) - {"id", "kwargs", "name"})
     if unknown:
-        raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: id, kwargs, failure, name)")
+        raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: id, kwargs, name)")
     kwargs = block.get("kwargs", {})
     if not isinstance(kwargs, dict):
         raise SpecError(f"{where}.kwargs: expected a mapping, got {kwargs!r}")
     frozen = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in kwargs.items()))
-    source = GymSource(str(block.get("name", block["id"])), str(block["id"]), frozen,
-                       str(block.get("failure", "")))
+    source = GymSource(str(block.get("name", block["id"])), str(block["id"]), frozen)
     try:
         source.world()
     except Exception as error:  # noqa: BLE001 - any reason the env cannot be built
@@ -481,9 +491,15 @@ def _parse(data, label, base, path) -> Spec:
     spec = Spec(str(name), description, sources, tuple(algorithms), tuple(seeds), int(root_seed),
                 tuple(readings), swept, tuple(record), tracked, int(batch), str(path or ""), data)
     try:
-        spec.points()  # every combination must make a valid Config (p_min < p_max, ...)
+        points = spec.points()  # every combination must make a valid Config (p_min < p_max, ...)
     except ConfigError as error:
         raise SpecError(f"options: a combination of the readings and options is invalid: {error}") from None
+    for point in points:
+        if isinstance(point.source, GymSource):
+            try:
+                point.source.check(point.config)
+            except ConfigError as error:
+                raise SpecError(f"maps: {error} (reading {point.reading!r})") from None
     return spec
 
 

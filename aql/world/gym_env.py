@@ -1,5 +1,185 @@
-"""The grid world as a Gymnasium environment (to come: issue on Gymnasium)."""
+"""The grid world as a Gymnasium environment: ``aql/FailGrid-v0``.
+
+After ``import aql`` (which calls :func:`register`)::
+
+    env = gymnasium.make("aql/FailGrid-v0")                      # the reconstruction of Fig. 3
+    env = gymnasium.make("aql/FailGrid-v0", map_file="my.txt", slip=0.1,
+                         slip_model="perpendicular", render_mode="ansi")
+
+``gymnasium.make("aql:aql/FailGrid-v0")`` imports aql first, for a program that has not.
+The environment is the same world the learners run on: its transitions are
+:func:`aql.world.transitions.build_world` of the map with the slip, and its
+slips go through the learners' own :func:`aql.world.transitions.step`.
+"""
+
+from __future__ import annotations
+
+from io import StringIO
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import ResetNeeded
+
+from .grid import ACTION_NAMES, N_ACTIONS, load_map
+from .transitions import INTO_FAIL, INTO_GOAL, build_world, check_slip, step
+
+ENV_ID = "aql/FailGrid-v0"
+ENTRY_POINT = "aql.world.gym_env:FailGridEnv"
+# The step limit of gymnasium.make's TimeLimit: 1,000 actions, the paper's cap on a greedy run
+# (Section IV: "a run over 1,000 actions is stopped and recorded as 1,000"), about 30 times the
+# reconstruction's 33-action shortest path. An episode that long has not found a goal by any
+# reasonable policy. aql's own learners do not go through it: aql.learners.env_loop.run_env
+# steps the unwrapped environment, bounded by Config.max_steps and Config.greedy_cap.
+MAX_EPISODE_STEPS = 1000
+RENDER_MODES = ("ansi",)
+AGENT_MARK = "A"
+
+
+class FailGridEnv(gymnasium.Env):
+    """A map of :mod:`aql.world.grid` (default: the reconstruction of Fig. 3) as a Gymnasium env.
+
+    Observations are 0-based state indices, ``Discrete(n_states)``: the paper's
+    state number is ``obs + 1`` (state 1 the bottom-left cell, left to right,
+    rows upward). Actions are ``Discrete(4)``: 0 East, 1 West, 2 South, 3 North,
+    the paper's actions 1..4.
+
+    Episodes start at S. Entering a goal G gives +100 and entering a fail cell F
+    gives -100; both end the episode (``terminated``): the paper's default
+    reading, METHOD.md #3 (``fail_ends_episode=True``). Every other move gives 0.
+    The environment never sets ``truncated`` itself; ``gymnasium.make`` adds a
+    ``TimeLimit`` of ``max_episode_steps`` (:data:`MAX_EPISODE_STEPS`), which does.
+
+    A move off the grid is not an action of that state (the paper's edge states
+    have 2 or 3 actions): ``info["action_mask"]`` (``np.int8``, 1 for a valid
+    move) masks it, so ``env.action_space.sample(info["action_mask"])`` draws
+    only valid moves. Stepping a masked move anyway is a no-op, as toy_text's
+    environments do at their edges: the agent stays, reward 0, not terminated.
+
+    With ``slip > 0`` a move slips by ``slip_model`` (see
+    :mod:`aql.world.transitions`), drawn from ``self.np_random`` (seeded by
+    ``reset(seed=...)``). ``P[s][a]`` is the toy_text-style table
+    ``[(probability, next state, reward, terminated), ...]`` of the same world,
+    outcomes in the world's order (the intended move first). The rows of goal
+    and fail cells are the world's too; they are never used, as an episode
+    ends on entering such a cell, and stepping after that raises ``ResetNeeded``.
+    """
+
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
+
+    def __init__(self, map_file=None, slip: float = 0.0, slip_model: str = "uniform",
+                 render_mode: str | None = None):
+        check_slip(slip, slip_model)
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be None or 'ansi', got {render_mode!r}")
+        self.grid = load_map(map_file)
+        self.world = build_world(self.grid, slip, slip_model)
+        self.slip = float(slip)
+        self.slip_model = slip_model
+        self.render_mode = render_mode
+        n_states = self.grid.n_states
+        self.observation_space = spaces.Discrete(n_states)
+        self.action_space = spaces.Discrete(N_ACTIONS)
+        self.P = transition_table(self.world)
+        self.initial_state_distrib = np.zeros(n_states)  # toy_text's name: all mass on S
+        self.initial_state_distrib[self.world.start] = 1.0
+        self.s: int | None = None  # the agent's state; None until the first reset
+        self.lastaction: int | None = None
+        self.ended = False
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Put the agent on S; ``seed`` reseeds ``self.np_random`` (the slips); no options."""
+        super().reset(seed=seed)
+        self.s = int(self.world.start)
+        self.lastaction = None
+        self.ended = False
+        return self.s, {"prob": 1.0, "action_mask": self.action_mask(self.s)}
+
+    def step(self, action):
+        """One move: ``(obs, reward, terminated, truncated=False, info)``."""
+        if self.s is None:
+            raise ResetNeeded("call reset() before step()")
+        if self.ended:
+            raise ResetNeeded("the episode has ended (terminated): call reset() before step()")
+        if not self.action_space.contains(action):
+            raise ValueError(
+                f"action must be 0..3 (0 East, 1 West, 2 South, 3 North), got {action!r}")
+        a = int(action)
+        world = self.world
+        state = self.s
+        k = step(world.n_outcomes, world.cum_prob, state, a, self.np_random)
+        kind = world.kind[state, a, k]
+        self.s = int(world.next_state[state, a, k])
+        self.lastaction = a
+        self.ended = bool(kind == INTO_GOAL or kind == INTO_FAIL)
+        info = {"prob": outcome_probability(world, state, a, k),
+                "action_mask": self.action_mask(self.s)}
+        # truncated is False: the step limit is TimeLimit's, added by gymnasium.make
+        return self.s, float(world.reward[state, a, k]), self.ended, False, info
+
+    def action_mask(self, state: int) -> np.ndarray:
+        """``np.int8`` per action: 1 where the move stays on the grid (a fresh array each call)."""
+        return self.world.valid[state].astype(np.int8)
+
+    def is_failure(self, state, action, next_state, reward, terminated) -> bool:
+        """This env's failure rule, for :mod:`aql.world.external` and :mod:`aql.learners.env_loop`.
+
+        A transition is a failure when it moves into a fail cell, as
+        :func:`aql.world.transitions.build_world` classifies it.
+        """
+        return bool(next_state != state and self.world.is_fail[next_state])
+
+    def render(self):
+        """The map as text, top row first, the agent marked ``A`` (``render_mode="ansi"``)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() without a render mode; make the env with render_mode='ansi'")
+            return None
+        if self.s is None:
+            raise ResetNeeded("call reset() before render()")
+        return render_text(self.grid, self.s, self.lastaction)
+
+
+def outcome_probability(world, state: int, action: int, k: int) -> float:
+    """The probability of outcome ``k`` of ``action`` in ``state``, from ``cum_prob``."""
+    below = world.cum_prob[state, action, k - 1] if k > 0 else 0.0
+    return float(world.cum_prob[state, action, k] - below)
+
+
+def transition_table(world) -> dict[int, dict[int, list[tuple[float, int, float, bool]]]]:
+    """toy_text's ``P[s][a] = [(probability, next state, reward, terminated), ...]`` of a World.
+
+    One entry per outcome of (s, a), in the world's order; ``terminated`` for an
+    outcome into a goal or a fail state. A masked move is ``[(1.0, s, 0.0, False)]``.
+    """
+    n_states, n_actions = world.valid.shape
+    table = {}
+    for s in range(n_states):
+        table[s] = {}
+        for a in range(n_actions):
+            table[s][a] = [
+                (outcome_probability(world, s, a, k), int(world.next_state[s, a, k]),
+                 float(world.reward[s, a, k]),
+                 bool(world.kind[s, a, k] in (INTO_GOAL, INTO_FAIL)))
+                for k in range(world.n_outcomes[s, a])
+            ]
+    return table
+
+
+def render_text(grid, state: int, last_action: int | None) -> str:
+    """The map as in its file, top row first, ``A`` on the agent's cell; above, the last move."""
+    cells = grid.cells.copy()
+    cells[grid.cell_of(state)] = AGENT_MARK
+    out = StringIO()
+    if last_action is not None:
+        out.write(f"  ({ACTION_NAMES[last_action]})\n")
+    for row in cells[::-1]:
+        out.write("".join(row) + "\n")
+    return out.getvalue()
 
 
 def register() -> None:
-    """Register ``aql/FailGrid-v0`` with Gymnasium (nothing yet)."""
+    """Register ``aql/FailGrid-v0`` with Gymnasium; a second call does nothing, warns nothing."""
+    if ENV_ID in gymnasium.registry:
+        return
+    gymnasium.register(id=ENV_ID, entry_point=ENTRY_POINT, max_episode_steps=MAX_EPISODE_STEPS)
