@@ -178,3 +178,14 @@ def test_committed_outputs_name_no_machine_path():
     assert files
     offending = [f.name for f in files if root in f.read_text(encoding="utf-8", errors="replace")]
     assert not offending, f"outputs naming {root}: {offending}"
+
+
+def test_markdown_refuses_a_line_that_would_become_a_heading():
+    from aql.notebook import MarkdownError, markdown
+
+    with pytest.raises(MarkdownError, match="line 2 of the markdown starts with '#'"):
+        markdown("see the alternative (METHOD.md\n#4 alternative), then")
+    with pytest.raises(MarkdownError, match="pass headings=True"):
+        markdown("## Verdict\n\ntext")
+    assert markdown("## Verdict\n\ntext", headings=True).data == "## Verdict\n\ntext"
+    assert markdown("```\n# a comment in code\n```").data.startswith("```")

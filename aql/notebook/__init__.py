@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 from typing import NamedTuple
 
@@ -132,3 +133,61 @@ def terminal_progress(label: str):
                 log.write(f"    {label}: {done}/{total} runs\n")
 
     return progress
+
+
+# --- text for a reader ---------------------------------------------------------------
+
+_HASH_FIRST = re.compile(r"^ {0,3}#")
+_ATX_HEADING = re.compile(r"^ {0,3}#{1,6}(?:[ \t]|$)")
+_FENCE = re.compile(r"^ {0,3}(`{3,}|~{3,})")
+
+
+class MarkdownError(ValueError):
+    """Markdown for a notebook with a line that would render as an unintended heading."""
+
+    def _render_traceback_(self):  # IPython shows this one line instead of a traceback
+        return [f"MarkdownError: {self}"]
+
+
+def markdown(text: str, *, headings: bool = False):
+    """``IPython.display.Markdown(text)``, refusing any line that starts with '#'.
+
+    A line break that puts '#' first on a line ("(METHOD.md" / "#4 alternative)")
+    turns that line into a heading and cuts the sentence, so such text raises
+    :class:`MarkdownError` naming the line. With ``headings=True`` a line meant as
+    a heading passes: '#'s, a space, the title, first in the text, after a blank
+    line or after another heading. Lines inside ``` or ~~~ fences are code.
+    """
+    from IPython.display import Markdown
+
+    fence = None
+    previous, previous_is_heading = "", False
+    for number, line in enumerate(text.splitlines(), start=1):
+        opening = _FENCE.match(line)
+        if fence:
+            if line.strip().startswith(fence) and not line.strip().strip(fence[0]):
+                fence = None
+        elif opening:
+            fence = opening.group(1)
+        elif _HASH_FIRST.match(line):
+            is_heading = bool(_ATX_HEADING.match(line)) and (not previous.strip() or previous_is_heading)
+            if not (headings and is_heading):
+                hint = "rewrap it so that '#' is not first on the line"
+                if is_heading:
+                    hint += ", or pass headings=True if it is meant as a heading"
+                raise MarkdownError(f"line {number} of the markdown starts with '#' and would "
+                                    f"render as a heading: {line[:60]!r}; {hint}")
+            previous, previous_is_heading = line, True
+            continue
+        previous, previous_is_heading = line, False
+    return Markdown(text)
+
+
+def show_whole_tables() -> None:
+    """Tables in a notebook's outputs show every cell whole (pandas cuts text at 50 characters by
+    default, and the cut is saved with the notebook)."""
+    import pandas as pd
+
+    pd.set_option("display.max_colwidth", None)
+    pd.set_option("display.max_columns", None)
+    pd.set_option("display.width", 200)
