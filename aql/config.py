@@ -58,6 +58,14 @@ class Config:
     fail_ends_episode: bool = _param(
         True, "a fail state ends the episode (False: the agent stays in it and goes on)", 3
     )
+    fail_resets_trace: bool = _param(
+        True, "when a failure does not end the episode, the trace m of (4) starts again at it "
+        "(False: m counts from the episode's start)", 23, algorithms=ACCELERATED_ONLY,
+    )
+    fail_returns_to_start: bool = _param(
+        False, "when a failure does not end the episode, the agent goes on from S (CliffWalking's "
+        "convention) instead of from the fail cell it entered", 24,
+    )
     q_normal_on_fail: bool = _param(
         False, "accelerated: also update QN by (1) on the move into a fail state", 4,
         algorithms=ACCELERATED_ONLY,
@@ -182,6 +190,9 @@ class Config:
                    if algorithm not in f.metadata["algorithms"]}
         if self.slip == 0.0:
             changes["slip_model"] = defaults.slip_model
+        if self.fail_ends_episode:  # what happens after a failure that ends nothing is moot
+            changes["fail_resets_trace"] = defaults.fail_resets_trace
+            changes["fail_returns_to_start"] = defaults.fail_returns_to_start
         return dataclasses.replace(self, **changes)
 
     @classmethod
@@ -235,6 +246,8 @@ class Config:
             p_max=self.p_max,
             q_init=self.q_init,
             fail_ends_episode=self.fail_ends_episode,
+            fail_resets_trace=self.fail_resets_trace,
+            fail_returns_to_start=self.fail_returns_to_start,
             q_normal_on_fail=self.q_normal_on_fail,
             q_fail_frozen=self.q_fail_tau == "frozen",
             reblame=("replace", "max", "noisy_or").index(self.reblame),
@@ -269,6 +282,8 @@ class Settings(NamedTuple):
     p_max: float
     q_init: float
     fail_ends_episode: bool
+    fail_resets_trace: bool
+    fail_returns_to_start: bool
     q_normal_on_fail: bool
     q_fail_frozen: bool
     reblame: int

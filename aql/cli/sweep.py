@@ -28,6 +28,9 @@ def add_parser(commands) -> None:
                        help="Dask: 'local' for a LocalCluster of --jobs workers, or "
                             "tcp://HOST:8786 (default: local processes, no Dask)")
     sweep.add_argument("--seeds", default=None, help="override the spec's seeds (A-B or a,b,c)")
+    sweep.add_argument("--table", type=Path, default=None, metavar="FILE.parquet",
+                       help="also write the per-run table there (e.g. the committed "
+                            "data/sweeps/NAME.parquet of a study)")
     sweep.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -39,6 +42,13 @@ def main(args) -> int:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
+    if args.table is not None:
+        if args.table.suffix != ".parquet":
+            raise UsageError(f"--table {args.table}: expected a .parquet file")
+        if not args.table.parent.is_dir():
+            raise UsageError(f"--table {args.table}: folder {args.table.parent} does not exist")
+        if args.table.is_dir():
+            raise UsageError(f"--table {args.table}: is a folder")
     spec = load_spec(args.spec)
     if args.seeds is not None:
         spec = spec.replace(seeds=parse_seeds(args.seeds, "--seeds"))
@@ -49,6 +59,8 @@ def main(args) -> int:
     finally:
         bar.close()
     path, rows = write_runs(sweep)
+    if args.table is not None:
+        write_runs(sweep, args.table)
     if not args.quiet:
         print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points ({len(sweep.tasks)} "
               f"tasks) in {time.perf_counter() - started:.1f} s -> {path}", file=sys.stderr)

@@ -274,6 +274,8 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
             r = world.reward[s, a, k]
             fail = world.kind[s, a, k] == INTO_FAIL
             goal = world.kind[s, a, k] == INTO_GOAL
+            if fail and st.fail_returns_to_start and not st.fail_ends_episode:
+                s_next = world.start  # METHOD.md #24: back to S, the episode going on
             steps += 1
             m += 1
             position = position + 1 if position + 1 < ring else 0  # (m - 1) % ring
@@ -311,9 +313,10 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
                 if st.fail_ends_episode:
                     ended = FAIL
                     break
-                m = 0  # the agent stays in the episode: a new trace begins
-                position = -1
-                record_offset = n_recorded if (recording and not trace_overflow) else -1
+                if st.fail_resets_trace:  # the agent stays in the episode: a new trace (#23)
+                    m = 0
+                    position = -1
+                    record_offset = n_recorded if (recording and not trace_overflow) else -1
             if steps >= st.max_steps:
                 if st.max_steps_is_failure:  # METHOD.md #9: too long counts as a failure
                     ended = FAIL

@@ -217,8 +217,9 @@ class Sweep:
 
         columns = {
             "map": point.source.name, "map_sha": point.source.sha,
-            "family": point.source.family, "reading": point.reading,
-            "algorithm": point.algorithm, "root_seed": self.spec.root_seed,
+            "family": point.source.family, "optimum": point.source.optimum,
+            "reading": point.reading, "algorithm": point.algorithm,
+            "root_seed": self.spec.root_seed,
         }
         columns.update({name: getattr(point.config, name) for name in Config.names()})
         return columns

@@ -35,6 +35,7 @@ import hashlib
 import itertools
 import json
 from dataclasses import asdict, dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -125,6 +126,13 @@ class MapSource:
     def key_data(self) -> dict:
         return {"kind": "map", "text": self.text}
 
+    @cached_property
+    def optimum(self) -> int:
+        """The shortest fail-free path from S to a goal (actions)."""
+        from ..world.grid import shortest_path_length
+
+        return int(shortest_path_length(self.grid()))
+
     def grid(self):
         from ..world.grid import parse_map
 
@@ -158,6 +166,14 @@ class GymSource:
 
     def key_data(self) -> dict:
         return {"kind": "gym", "id": self.env_id, "kwargs": [list(kv) for kv in self.kwargs]}
+
+    @cached_property
+    def optimum(self) -> int:
+        """The fewest actions from the start into a goal along transitions that can happen and
+        are no failures (-1 if none): what a greedy run can at best achieve."""
+        from ..world.transitions import shortest_world_path
+
+        return shortest_world_path(self.world())
 
     def external(self):
         from ..world.external import world_from_spec

@@ -142,6 +142,28 @@ def build_world(grid: GridMap, slip: float = 0.0, slip_model: str = "uniform") -
                  bool((n_outcomes > 1).any()))
 
 
+def shortest_world_path(world: World) -> int:
+    """Fewest actions from the start into a goal through transitions of positive probability that
+    are no failures; -1 if there is none (breadth-first over the transition table)."""
+    from collections import deque
+
+    distance = {world.start: 0}
+    queue = deque([world.start])
+    while queue:
+        s = queue.popleft()
+        for a in np.flatnonzero(world.valid[s]):
+            for k in range(world.n_outcomes[s, a]):
+                if world.kind[s, a, k] == INTO_FAIL:
+                    continue
+                if world.kind[s, a, k] == INTO_GOAL:
+                    return distance[s] + 1
+                s_next = int(world.next_state[s, a, k])
+                if s_next not in distance:
+                    distance[s_next] = distance[s] + 1
+                    queue.append(s_next)
+    return -1
+
+
 @njit(cache=True, error_model="numpy")
 def draw_outcome(cum_prob, state, action, n, rng):
     """One of the ``n`` outcomes of ``action`` in ``state``, drawn by their probabilities."""
