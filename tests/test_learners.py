@@ -822,3 +822,32 @@ def test_q_fail_is_eq2_exactly_at_the_last_tau(options):
     expected = np.array([q_fail(p, tau) for p in record.p_fail[blamed]])
     assert np.array_equal(record.q_fail[blamed], expected)
     assert (record.q_fail[~blamed] == 0).all()
+
+
+def test_exploration_and_foresight_records_from_the_trace(tiny_grid):
+    """New pairs/states per episode and the fail moves already blamed or valued below 0, worked
+    out again from the recorded trace."""
+    for algorithm in ("ql", "aql"):
+        record = tiny_run(algorithm, tiny_grid, seed=3, episodes=25)
+        trace = record.trace
+        seen_pairs, seen_states = set(), set()
+        world = build_world(tiny_grid)
+        for episode, rows in trace.groupby("episode", sort=True):
+            pairs = list(zip(rows["state"], rows["action"]))
+            new = [p for p in dict.fromkeys(pairs) if p not in seen_pairs]
+            new_states = [s for s in dict.fromkeys(rows["state"]) if s not in seen_states]
+            assert record.new_pairs[episode - 1] == len(new), episode
+            assert record.new_states[episode - 1] == len(new_states), episode
+            seen_pairs.update(pairs)
+            seen_states.update(rows["state"])
+        assert (record.visits > 0).sum() == len(seen_pairs) == record.new_pairs.sum()
+        assert record.visits.sum() == record.train_steps.sum()
+        fail_moves = world.is_fail[world.intended()[trace["state"] - 1, trace["action"] - 1]]
+        assert record.train_fails.sum() == fail_moves.sum()
+        assert np.all(record.fails_foreseen <= record.train_fails)
+        assert np.all(record.fails_feared <= record.train_fails)
+        if algorithm == "ql":
+            assert record.fails_foreseen.sum() == 0  # Q-learning never blames
+            assert record.fails_feared.sum() > 0  # but learns -90 for a fail move
+        else:
+            assert record.fails_foreseen.sum() > 0

@@ -20,6 +20,7 @@ from numba import njit
 from .. import jit  # noqa: F401  (first: numba's cache folder, keyed by the compiled source)
 
 from ..config import REBLAME_MAX, REBLAME_NOISY_OR
+from ..world.grid import EAST, NORTH, SOUTH, WEST
 from ..world.transitions import INTO_FAIL, INTO_GOAL, step
 from .equations import (
     boltzmann,
@@ -35,6 +36,7 @@ GOAL, FAIL, TRUNCATED = 0, 1, 2
 OUTCOMES = ("goal", "fail", "truncated")  # how a training episode ended
 GREEDY_GOAL, GREEDY_FAIL, GREEDY_LOOP, GREEDY_CAP = 0, 1, 2, 3
 GREEDY_ENDS = ("goal", "fail", "loop", "cap")  # how a greedy run ended
+GRID_ACTIONS = (EAST, WEST, SOUTH, NORTH)  # the actions of every grid map (0, 1, 2, 3)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -158,7 +160,7 @@ def greedy_run(world, q_normal, q_fail_table, st, tie_rng, move_rng, stamp, stam
                     best = a
         sum_normal += q_normal[s, best]
         sum_total += q_total[best]
-        k = step(world.n_outcomes, world.cum_prob, s, best, move_rng)
+        k = step(world.n_outcomes, world.cum_prob, s, best, move_rng) if world.stochastic else 0
         kind = world.kind[s, best, k]
         s = world.next_state[s, best, k]
         steps += 1
@@ -193,26 +195,49 @@ def greedy_path(world, q_normal, q_fail_table, settings, seed=0):
 @njit(cache=True, error_model="numpy")
 def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
                  trace_first, trace_last, trace_capacity):
+    """The paper's protocol for one seed: :func:`protocol_loop` over the world's actions.
+
+    In a world with the four actions of a grid, they are passed as the tuple
+    GRID_ACTIONS, whose length numba knows when it compiles: every loop over
+    the actions of a state (eqs. (1) and (3)) is then unrolled, which made the
+    protocol about 25% faster (benchmarks/speed.py). Any other number of
+    actions runs the same loop with ``range(n_actions)``.
+    """
+    if world.valid.shape[1] == len(GRID_ACTIONS):
+        return protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
+                             trace_first, trace_last, trace_capacity, GRID_ACTIONS)
+    return protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
+                         trace_first, trace_last, trace_capacity, range(world.valid.shape[1]))
+
+
+@njit(cache=True, error_model="numpy")
+def protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
+                  trace_first, trace_last, trace_capacity, actions):
     """The paper's protocol for one seed: Table I (or Table II with ``st.accelerated``).
 
     Per episode it records the training steps, failures and outcome, tau, the
+    pairs and states taken for the first time, the fail moves already blamed
+    (pF > 0) or already valued below 0 (QN < 0) before they were taken, the
     greedy evaluation (``st.greedy_rollouts`` greedy runs: the first one's
     length, end and sums of QN and QT, and the share of runs reaching a goal
     and their mean length), and QN and the number of eq. (1) updates of the
-    tracked pairs. At the end: the QN, pF, QF and update-count tables and the
+    tracked pairs. At the end: the QN, pF, QF, update-count and visit-count tables and the
     last episode's first greedy run's path (to wherever it ended); for
     episodes ``trace_first..trace_last``, every step (state, action, next
     state) with the pF the pair was given (NaN if never blamed).
     Training draws from ``rng``; greedy runs draw ties from ``tie_rng`` and
-    slips from ``move_rng``.
+    slips from ``move_rng``. ``actions`` are the world's actions (see
+    :func:`run_protocol`); every table is allocated with ``len(actions)``
+    columns, so that numba knows the loops' length where it can.
     """
-    n_states, n_actions = world.valid.shape
+    n_states, n_actions = world.valid.shape[0], len(actions)
     q_normal = np.full((n_states, n_actions), st.q_init)
     p_fail = np.zeros((n_states, n_actions))
     q_fail_table = np.zeros((n_states, n_actions))
     log_survival = np.zeros((n_states, n_actions))  # ln(1 - pF), to follow tau in eq. (2)
     tau_blamed = np.ones((n_states, n_actions))
     updates = np.zeros((n_states, n_actions), dtype=np.int64)
+    visits = np.zeros((n_states, n_actions), dtype=np.int64)  # times each pair was taken
     ring = 2 * st.c + 1
     trace_states = np.zeros(ring, dtype=np.int64)
     trace_actions = np.zeros(ring, dtype=np.int64)
@@ -235,6 +260,11 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
     greedy_mean_steps = np.zeros(n_episodes)
     tracked_q = np.zeros((n_episodes, tracked_states.shape[0]))
     tracked_updates = np.zeros((n_episodes, tracked_states.shape[0]), dtype=np.int64)
+    new_pairs = np.zeros(n_episodes, dtype=np.int64)  # pairs taken for the first time
+    new_states = np.zeros(n_episodes, dtype=np.int64)  # states left for the first time
+    fails_foreseen = np.zeros(n_episodes, dtype=np.int64)  # fail moves already blamed (pF > 0)
+    fails_feared = np.zeros(n_episodes, dtype=np.int64)  # fail moves with QN already below 0
+    state_seen = np.zeros(n_states, dtype=np.bool_)
 
     rec_episode = np.zeros(trace_capacity, dtype=np.int64)
     rec_step = np.zeros(trace_capacity, dtype=np.int64)
@@ -254,7 +284,8 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
             p_fail *= st.p_fail_decay  # METHOD.md #7
             refresh_q_fail(q_fail_table, log_survival, p_fail, tau_blamed, tau, st.q_fail_frozen)
         elif tau != tau_before and not st.q_fail_frozen:
-            np.multiply(log_survival, tau, q_fail_table)  # eq. (2) at the new tau, exactly
+            np.multiply(log_survival.reshape(log_survival.size), tau,  # flat: LLVM vectorises it
+                        q_fail_table.reshape(q_fail_table.size))  # eq. (2) at the new tau, exactly
         recording = trace_first <= episode <= trace_last
         s = world.start  # choose a starting state, s
         m = 0  # pairs since the episode began (or since the last failure)
@@ -269,7 +300,7 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
             boltzmann(q_total, world.valid, s, tau, probabilities)
             a = sample_action(probabilities, world.valid, s, rng.random())
             # take the action, a, and observe a reward, r, and a next state, s'
-            k = step(world.n_outcomes, world.cum_prob, s, a, rng)
+            k = step(world.n_outcomes, world.cum_prob, s, a, rng) if world.stochastic else 0
             s_next = world.next_state[s, a, k]
             r = world.reward[s, a, k]
             fail = world.kind[s, a, k] == INTO_FAIL
@@ -278,6 +309,17 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
                 s_next = world.start  # METHOD.md #24: back to S, the episode going on
             steps += 1
             m += 1
+            if visits[s, a] == 0:
+                new_pairs[episode - 1] += 1
+                if not state_seen[s]:
+                    state_seen[s] = True
+                    new_states[episode - 1] += 1
+            visits[s, a] += 1
+            if fail:  # was this failure foreseen: by QF (Table II) or by QN (what eq. (1) learned)?
+                if p_fail[s, a] > 0.0:
+                    fails_foreseen[episode - 1] += 1
+                if q_normal[s, a] < 0.0:
+                    fails_feared[episode - 1] += 1
             position = position + 1 if position + 1 < ring else 0  # (m - 1) % ring
             trace_states[position] = s
             trace_actions[position] = a
@@ -363,7 +405,8 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
     return (
         train_steps, train_fails, outcome, taus, greedy_steps, greedy_end, greedy_sum_normal,
         greedy_sum_total, greedy_success, greedy_mean_steps, tracked_q, tracked_updates,
-        q_normal, p_fail, q_fail_table, updates, path[: final_path_length + 1].copy(),
+        new_pairs, new_states, fails_foreseen, fails_feared,
+        q_normal, p_fail, q_fail_table, updates, visits, path[: final_path_length + 1].copy(),
         rec_episode[:n_recorded].copy(), rec_step[:n_recorded].copy(),
         rec_state[:n_recorded].copy(), rec_action[:n_recorded].copy(),
         rec_next[:n_recorded].copy(), rec_p_fail[:n_recorded].copy(), trace_overflow,

@@ -111,6 +111,14 @@ def savefig(fig, name: str, output_dir: str = "", dpi: int = 150) -> FigurePaths
     return paths
 
 
+def show_figure(paths: FigurePaths, alt: str):
+    """Display a figure's PNG in the notebook with ``alt`` as its text alternative (what a reader
+    who cannot see it should know: what is plotted, what it shows)."""
+    from IPython.display import Image, display
+
+    display(Image(filename=str(paths.png), alt=alt))
+
+
 PROGRESS_FILE_VARIABLE = "AQL_PROGRESS_FILE"
 
 

@@ -89,36 +89,33 @@ class RunRecord:
     greedy_mean_steps: np.ndarray  # their mean length (NaN if none did)
     tracked_q: np.ndarray  # [episode, pair] QN after each episode
     tracked_updates: np.ndarray  # [episode, pair] eq. (1) updates so far
+    new_pairs: np.ndarray  # pairs taken for the first time in each episode
+    new_states: np.ndarray  # states left for the first time in each episode
+    fails_foreseen: np.ndarray  # fail moves of each episode whose pair already had pF > 0
+    fails_feared: np.ndarray  # fail moves of each episode whose pair already had QN < 0
     q_normal: np.ndarray  # final QN [state, action]
     p_fail: np.ndarray  # final pF [state, action]
     q_fail: np.ndarray  # final QF [state, action], eq. (2) at the last episode's tau
     updates: np.ndarray  # final count of eq. (1) updates [state, action]
+    visits: np.ndarray  # final count of times each pair was taken in training [state, action]
     final_path: np.ndarray  # states of the last greedy run, S first, to wherever it ended
     trace: pd.DataFrame | None  # the recorded window (paper numbering), one row per step
     trace_overflow: bool
 
     def episode_columns(self) -> dict[str, np.ndarray]:
-        """The per-episode records as named columns (see :meth:`episodes`)."""
+        """The per-episode records as named columns (see :meth:`episodes`), in the order and with
+        the names of :data:`aql.runs.records.EPISODE_ARRAYS` (codes as their names)."""
+        from .records import EPISODE_ARRAYS, EPISODE_CODES, episode_arrays
+
         n = len(self.train_steps)
         columns = {
             "algorithm": np.full(n, self.algorithm, dtype=object),
             "seed": np.full(n, self.seed),
             "episode": np.arange(1, n + 1),
-            "tau": self.tau,
-            "train_steps": self.train_steps,
-            "train_fails": self.train_fails,
-            "outcome": np.array(OUTCOMES, dtype=object)[self.outcome],
-            "greedy_steps": self.greedy_steps,
-            "greedy_end": np.array(GREEDY_ENDS, dtype=object)[self.greedy_end],
-            "greedy_sum_q_normal": self.greedy_sum_q_normal,
-            "greedy_sum_q_total": self.greedy_sum_q_total,
-            "greedy_success": self.greedy_success,
-            "greedy_mean_steps": self.greedy_mean_steps,
         }
-        for j, pair in enumerate(self.tracked_pairs):
-            columns[pair_column("q", pair)] = self.tracked_q[:, j]
-        for j, pair in enumerate(self.tracked_pairs):
-            columns[pair_column("updates", pair)] = self.tracked_updates[:, j]
+        for name, values in episode_arrays(self, EPISODE_ARRAYS).items():
+            codes = EPISODE_CODES.get(name)
+            columns[name] = np.array(codes, dtype=object)[values] if codes else values
         return columns
 
     def episodes(self) -> pd.DataFrame:
@@ -200,7 +197,8 @@ def run_in_world(algorithm: str, seed: int, config: Config, world: World, where:
         states, actions, int(first), int(last), int(trace_capacity) if trace_window else 0,
     )
     (train_steps, train_fails, outcome, tau, greedy_steps, greedy_end, g_normal, g_total,
-     g_success, g_mean_steps, tracked_q, tracked_updates, q_normal, p_fail, q_fail, updates, path,
+     g_success, g_mean_steps, tracked_q, tracked_updates, new_pairs, new_states, fails_foreseen,
+     fails_feared, q_normal, p_fail, q_fail, updates, visits, path,
      t_episode, t_step, t_state, t_action, t_next, t_p_fail, overflow) = out
     trace = None
     if trace_window is not None:
@@ -215,8 +213,8 @@ def run_in_world(algorithm: str, seed: int, config: Config, world: World, where:
     return RunRecord(
         algorithm, int(seed), int(root_seed), config, tracked_pairs, train_steps, train_fails,
         outcome, tau, greedy_steps, greedy_end, g_normal, g_total, g_success, g_mean_steps,
-        tracked_q, tracked_updates, q_normal,
-        p_fail, q_fail, updates, path, trace, bool(overflow),
+        tracked_q, tracked_updates, new_pairs, new_states, fails_foreseen, fails_feared, q_normal,
+        p_fail, q_fail, updates, visits, path, trace, bool(overflow),
     )
 
 

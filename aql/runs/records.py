@@ -43,6 +43,11 @@ ROW_COLUMNS = {
     "truncated_episodes": "training episodes cut at max_steps without failure",
     "first_goal_episode": "first training episode reaching a goal (NaN if none)",
     "last_fail_episode": "last training episode ending in failure (NaN if none)",
+    "pairs_visited": "distinct state-action pairs taken in training",
+    "states_visited": "distinct states left in training",
+    "pairs_updated": "distinct pairs whose QN eq. (1) updated",
+    "fails_foreseen": "fail moves whose pair was already blamed (pF > 0) when taken",
+    "fails_feared": "fail moves whose pair already had QN < 0 when taken",
 }
 SUCCESS_THRESHOLD = 0.9  # METHOD.md #21
 
@@ -82,6 +87,11 @@ def run_row(record: RunRecord) -> dict:
         "truncated_episodes": int((outcome == TRUNCATED).sum()),
         "first_goal_episode": first_episode_where(outcome == GOAL),
         "last_fail_episode": last_episode_where(outcome == FAIL),
+        "pairs_visited": int((record.visits > 0).sum()),
+        "states_visited": int((record.visits.sum(axis=1) > 0).sum()),
+        "pairs_updated": int((record.updates > 0).sum()),
+        "fails_foreseen": int(record.fails_foreseen.sum()),
+        "fails_feared": int(record.fails_feared.sum()),
     }
     for j, pair in enumerate(record.tracked_pairs):
         updates = record.tracked_updates[:, j]
@@ -94,6 +104,10 @@ def run_row(record: RunRecord) -> dict:
 # ``aql run``'s tidy table).
 EPISODE_ARRAYS = {
     "tau": "the temperature of eq. (6) in each episode",
+    "new_pairs": "state-action pairs taken for the first time in each episode",
+    "new_states": "states left for the first time in each episode",
+    "fails_foreseen": "fail moves of each episode whose pair was already blamed (pF > 0)",
+    "fails_feared": "fail moves of each episode whose pair already had QN < 0",
     "train_steps": "training steps of each episode",
     "train_fails": "moves into a fail state in each episode",
     "outcome": "how each training episode ended: goal, fail or truncated",
