@@ -20,7 +20,7 @@ from aql.paths import ROOT
 
 ALLOWED_NOTEBOOKS = {
     "table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
-    "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path", "sensitivity",
+    "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path",
     "readings", "map_ensemble", "inference", "statistics", "stochastic",
     "gymnasium_envs", "claims",
 }

@@ -189,3 +189,30 @@ def test_markdown_refuses_a_line_that_would_become_a_heading():
         markdown("## Verdict\n\ntext")
     assert markdown("## Verdict\n\ntext", headings=True).data == "## Verdict\n\ntext"
     assert markdown("```\n# a comment in code\n```").data.startswith("```")
+
+
+def test_notebook_order_puts_readers_after_what_they_read():
+    names = [p.stem for p in reproduce.notebooks()]
+    assert set(reproduce.ORDER) >= set(names), set(names) - set(reproduce.ORDER)
+    if "claims" in names:
+        assert names[-1] == "claims"
+
+
+def test_relative_paths_resolve_against_the_callers_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert reproduce.caller_path("map_file", "maps/x.txt") == str(tmp_path / "maps" / "x.txt")
+    assert reproduce.caller_path("map_file", "/abs/x.txt") == "/abs/x.txt"
+    assert reproduce.caller_path("n_seeds", 5) == 5
+    assert reproduce.caller_path("label", "a/b") == "a/b"
+
+
+def test_output_dir_as_a_parameter_is_honoured(tmp_path):
+    """-p output_dir X writes there, like --output-dir X (it used to be ignored)."""
+    small = tmp_path / "small.txt"
+    small.write_text("S.G\n.F.\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "aql", "reproduce", "fig3_map", "-p", "map_file", "small.txt",
+         "-p", "output_dir", "out"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "out" / "notebooks" / "fig3_map.ipynb").exists()
+    assert (tmp_path / "out" / "data" / "fig3_map.csv").exists()

@@ -12,7 +12,9 @@ the same file: papermill's timestamps, durations and paths are removed.
 Parameters given with ``-p`` are checked against the notebook's own list
 (``papermill.inspect_notebook``), since papermill only warns on unknown
 names; such a rerun writes its notebooks, data and figures under
-``--output-dir`` instead, leaving the repository's alone.
+``--output-dir`` (or ``-p output_dir``) instead, leaving the repository's
+alone. A relative path given for a ``*_file``, ``*_dir`` or ``*_table``
+parameter, like ``--output-dir``, is read from the caller's working directory.
 """
 
 from __future__ import annotations
@@ -38,8 +40,19 @@ FAILED_DIR = ROOT / "build" / "failed"
 KEPT_PAPERMILL_KEYS = ("parameters", "default_parameters")
 
 
+# The order in which the notebooks run: one that reads another's data files comes after it
+# (map_ensemble reads the readings summary; statistics reads the maps inference saves; claims
+# reads every notebook's data). A notebook missing from the list runs last, by name.
+ORDER = ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
+         "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path", "readings", "map_ensemble",
+         "inference", "statistics", "stochastic", "gymnasium_envs", "claims")
+
+
 def notebooks() -> list[Path]:
-    return sorted(NOTEBOOKS_DIR.glob("*.ipynb"))
+    """Every notebook, in :data:`ORDER`."""
+    found = sorted(NOTEBOOKS_DIR.glob("*.ipynb"))
+    rank = {name: i for i, name in enumerate(ORDER)}
+    return sorted(found, key=lambda p: (rank.get(p.stem, len(ORDER)), p.stem))
 
 
 def normalise(path: Path) -> None:
@@ -59,6 +72,18 @@ def parse_value(text: str):
         return yaml.safe_load(text)
     except yaml.YAMLError:
         return text
+
+
+PATH_SUFFIXES = ("_file", "_dir", "_table")
+
+
+def caller_path(name: str, value):
+    """A relative path given for a parameter named ``*_file``, ``*_dir`` or ``*_table``, made
+    absolute against the caller's working directory (the kernels run in the repository root, so
+    a relative path would otherwise be read from there); other values as they are."""
+    if isinstance(value, str) and value and name.endswith(PATH_SUFFIXES) and not Path(value).is_absolute():
+        return str(Path.cwd() / value)
+    return value
 
 
 def check_names(path: Path, parameters: dict) -> None:
@@ -141,6 +166,12 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     parameters = {name: parse_value(value) for name, value in args.parameter}
+    if "output_dir" in parameters:  # -p output_dir X is --output-dir X
+        if args.output_dir is not None and Path(str(parameters["output_dir"])) != args.output_dir:
+            print("reproduce: -p output_dir and --output-dir disagree; give one", file=sys.stderr)
+            return 2
+        args.output_dir = Path(str(parameters.pop("output_dir")))
+    parameters = {name: caller_path(name, value) for name, value in parameters.items()}
     out_dir = None
     if parameters or args.output_dir:
         out_dir = (args.output_dir or ROOT / "build" / "rerun").resolve()
