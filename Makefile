@@ -5,8 +5,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 SEEDS ?= 0-999
+STORE ?= build/sweeps
 
-.PHONY: reproduce test benchmark lock clean
+.PHONY: reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble
 
 $(STAMP): environment.txt requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +27,22 @@ test: $(STAMP)
 
 benchmark: $(STAMP)
 	$(PY) benchmarks/speed.py
+
+## The studies too large for make reproduce. Each runs its spec (data/sweeps/NAME.yaml) into a
+## resumable store ($(STORE)/NAME) and writes the per-run table the notebooks read,
+## data/sweeps/NAME.parquet. Interrupted, the same command goes on where it stopped.
+studies: study-map-ensemble study-factorial-reconstruction study-factorial-ensemble
+
+study-map-ensemble: $(STAMP)
+	$(PY) -m aql sweep data/sweeps/map_ensemble.yaml --out $(STORE)/map_ensemble --table data/sweeps/map_ensemble.parquet
+
+study-factorial-reconstruction: $(STAMP)
+	$(PY) -m aql sweep data/sweeps/factorial_reconstruction.yaml --out $(STORE)/factorial_reconstruction --table data/sweeps/factorial_reconstruction.parquet
+
+## Stage one of the inference picks the generated maps the factorial below is run on.
+study-factorial-ensemble: $(STAMP)
+	$(PY) -m aql.analysis.inference candidates data/sweeps/map_ensemble.parquet data/sweeps/map_ensemble.yaml data/sweeps/candidate_maps
+	$(PY) -m aql sweep data/sweeps/factorial_ensemble.yaml --out $(STORE)/factorial_ensemble --table data/sweeps/factorial_ensemble.parquet
 
 ## Regenerate requirements.lock: environment.txt into a fresh venv (build/lock-venv), then pip freeze.
 lock:

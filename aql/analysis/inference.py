@@ -1,0 +1,252 @@
+"""Which worlds could have produced the paper's numbers: approximate Bayesian computation.
+
+The paper ran one run of each algorithm on one map under one reading of its
+text. Treat what it reports as observations (:class:`Observations`); for
+every cell of a sweep (a map and a reading) estimate, from its seeds, the
+probability that a single run produces them within stated tolerances (a
+rejection kernel: a run counts if every observed number is matched within
+its tolerance, the others not); combine the two algorithms' probabilities
+(their runs are independent); weigh by the prior (the generator's families
+equally, maps uniformly within a family, readings uniformly): the posterior
+over (map, reading). From it:
+
+- where the posterior mass lies (:func:`marginal`): which readings, families,
+  map features the paper's numbers point to;
+- the posterior predictive of the accelerated algorithm's result given only
+  Q-learning's observations (:func:`predictive`): where the paper's 81 / 33
+  falls in what its own Q-learning numbers lead one to expect;
+- the cells most consistent with everything the paper reports (:func:`ranked`).
+
+Each observation is a documented parameter with its tolerance; the notebook
+shows how the answer moves with them. METHOD.md ("Inference") records the
+defaults and why.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..config import PAPER_TRACKED_PAIRS
+from .summaries import convergence_or_never
+
+
+@dataclass(frozen=True)
+class Observations:
+    """What the paper reports (Section IV-B), and how close a run must come to match it."""
+
+    ql_convergence: float = 287.0  # "reached the goal state after 287th episode"
+    ql_final: int = 35  # "with 35 actions"
+    ql_reward: float = 975.7  # "Total received reward for Q-learning was 975.7"
+    aql_convergence: float = 81.0  # "after 81st episode"
+    aql_final: int = 33  # "with 33 actions"
+    aql_reward: float = 971.3  # "this value was 971.3 for the proposed algorithm"
+    convergence_rule: str = "stable"  # METHOD.md #12: which episode is "reached the goal after"
+    convergence_tolerance: float = 30.0  # episodes either side
+    final_tolerance: int = 0  # actions either side: the paper's lengths are exact counts
+    use_reward: bool = True  # the reward, read as the sum of QN along the final path (#13)
+    reward_tolerance: float = 2.5  # the paper's 971.3 lies 2.2 above the 33-action ceiling 969.1
+    never_visited_min: int = 4  # of the four pairs Q-learning "never visited", how many must be
+    early_episodes: int = 20  # "always fell into one of fail states in the early stage": its
+    # first training episode to reach a goal comes after this one
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _convergence(runs: pd.DataFrame, rule: str) -> np.ndarray:
+    return convergence_or_never(runs, f"convergence_{rule}")
+
+
+def observation_matches(runs: pd.DataFrame, obs: Observations, algorithm: str) -> pd.DataFrame:
+    """Per run (rows of one algorithm), whether it matches each observation of that algorithm."""
+    target = {"ql": (obs.ql_convergence, obs.ql_final, obs.ql_reward),
+              "aql": (obs.aql_convergence, obs.aql_final, obs.aql_reward)}[algorithm]
+    convergence, final, reward = target
+    reached = (runs["final_greedy_end"] == "goal").to_numpy()
+    converges = runs[f"convergence_{obs.convergence_rule}"].notna().to_numpy()
+    columns = {
+        "convergence": converges & (np.abs(_convergence(runs, obs.convergence_rule) - convergence)
+                                    <= obs.convergence_tolerance),
+        "final": reached & (np.abs(runs["final_greedy_steps"].to_numpy() - final)
+                            <= obs.final_tolerance),
+    }
+    if obs.use_reward:
+        columns["reward"] = reached & (np.abs(runs["final_sum_q_normal"].to_numpy() - reward)
+                                       <= obs.reward_tolerance)
+    if algorithm == "ql":
+        untouched = sum((runs[f"updates_{s}_{a}"].to_numpy() == 0).astype(int)
+                        for s, a in PAPER_TRACKED_PAIRS)
+        columns["never_visited"] = untouched >= obs.never_visited_min
+        first_goal = runs["first_goal_episode"].fillna(np.inf).to_numpy()
+        columns["early_fails"] = first_goal > obs.early_episodes
+    return pd.DataFrame(columns, index=runs.index)
+
+
+def likelihoods(runs: pd.DataFrame, obs: Observations, cell) -> pd.DataFrame:
+    """Per cell (the columns ``cell``, e.g. ["map", "reading"]): the share of each algorithm's
+    runs matching all its observations (``l_ql``, ``l_aql``), their product ``l`` (the chance
+    that one run of each reproduces everything), and the share matching each observation alone
+    (``ql_convergence``, ... ``aql_reward``)."""
+    rows = []
+    for key, group in runs.groupby(list(cell), sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        row = dict(zip(cell, key))
+        for algorithm in ("ql", "aql"):
+            part = group[group["algorithm"] == algorithm]
+            matches = observation_matches(part, obs, algorithm)
+            row[f"n_{algorithm}"] = len(part)
+            row[f"l_{algorithm}"] = float(matches.all(axis=1).mean()) if len(part) else np.nan
+            for name in matches.columns:
+                row[f"{algorithm}_{name}"] = float(matches[name].mean()) if len(part) else np.nan
+        row["l"] = row["l_ql"] * row["l_aql"]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def prior(cells: pd.DataFrame, family_column: str = "family", map_column: str = "map") -> np.ndarray:
+    """The prior weight of each cell: families equally, maps uniformly within a family, the
+    readings (the cells of one map) uniformly. Sums to 1."""
+    families = cells.groupby(family_column)[map_column].transform("nunique")
+    readings = cells.groupby(map_column)[map_column].transform("size")
+    weight = 1.0 / (cells[family_column].nunique() * families * readings)
+    return (weight / weight.sum()).to_numpy()
+
+
+def posterior(cells: pd.DataFrame, likelihood: str = "l") -> pd.DataFrame:
+    """``cells`` with ``prior`` and ``posterior`` columns (posterior all 0 if no cell matches)."""
+    out = cells.copy()
+    out["prior"] = prior(out)
+    mass = out["prior"] * out[likelihood].fillna(0.0)
+    total = mass.sum()
+    out["posterior"] = mass / total if total > 0 else 0.0
+    return out
+
+
+def marginal(cells: pd.DataFrame, column: str, weight: str = "posterior") -> pd.DataFrame:
+    """Posterior (and prior) mass by the values of ``column``."""
+    table = cells.groupby(column)[[weight, "prior"]].sum().reset_index()
+    return table.sort_values(weight, ascending=False, kind="stable").reset_index(drop=True)
+
+
+def predictive(runs: pd.DataFrame, cells: pd.DataFrame, cell, obs: Observations,
+               weight: str = "posterior") -> dict:
+    """The accelerated algorithm's outcome, weighted by ``cells[weight]`` (e.g. a posterior from
+    Q-learning's observations alone): the distribution of one run's convergence episode (never =
+    later than any) and final length, and where the paper's numbers fall in it."""
+    aql = runs[runs["algorithm"] == "aql"].merge(cells[list(cell) + [weight]], on=list(cell))
+    counts = aql.groupby(list(cell))[weight].transform("size")
+    w = (aql[weight] / counts).to_numpy()
+    if w.sum() <= 0:
+        return {"mass": 0.0}
+    w = w / w.sum()
+    episodes = int(aql["episodes"].iloc[0])
+    conv = _convergence(aql, obs.convergence_rule)
+    final = np.where(aql["final_greedy_end"] == "goal", aql["final_greedy_steps"], np.inf)
+
+    def quantile(values, p):
+        order = np.argsort(values, kind="stable")
+        cumulative = np.cumsum(w[order])
+        return float(values[order][np.searchsorted(cumulative, p)])
+
+    matches = observation_matches(aql, obs, "aql")
+    return {
+        "mass": 1.0,
+        "episodes": episodes,
+        "p_converges": float(w[conv <= episodes].sum()),
+        "convergence_q05": quantile(conv, 0.05), "convergence_median": quantile(conv, 0.5),
+        "convergence_q95": quantile(conv, 0.95),
+        "p_convergence_at_most_observed": float(w[conv <= obs.aql_convergence].sum()),
+        "p_convergence_matches": float(w[matches["convergence"].to_numpy()].sum()),
+        "p_reaches_goal": float(w[np.isfinite(final)].sum()),
+        "final_median": quantile(final, 0.5),
+        "p_final_matches": float(w[matches["final"].to_numpy()].sum()),
+        "p_all_match": float(w[matches.all(axis=1).to_numpy()].sum()),
+    }
+
+
+def ranked(cells: pd.DataFrame, top: int = 10) -> pd.DataFrame:
+    """The cells most consistent with everything reported: by the joint likelihood ``l``, then,
+    where it is 0 everywhere, by the product of the per-observation shares (a softer score)."""
+    out = cells.copy()
+    shares = [c for c in out.columns if c.startswith(("ql_", "aql_")) and c not in ("ql_median",)]
+    out["soft_score"] = np.prod([out[c].fillna(0.0).to_numpy() for c in shares], axis=0)
+    return out.sort_values(["l", "soft_score"], ascending=False, kind="stable").head(top)
+
+
+def q_learning_likelihoods(runs: pd.DataFrame, obs: Observations, cell=("map", "reading")) -> pd.DataFrame:
+    """Stage one: per cell, the share of Q-learning's runs matching all its observations (and each
+    alone). Q-learning's observations do not depend on the readings that cannot change it, so this
+    ranks maps before the accelerated algorithm's readings are crossed (:func:`candidates`)."""
+    rows = []
+    ql = runs[runs["algorithm"] == "ql"]
+    for key, group in ql.groupby(list(cell), sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        matches = observation_matches(group, obs, "ql")
+        rows.append({**dict(zip(cell, key)), "family": group["family"].iloc[0], "n_ql": len(group),
+                     "l_ql": float(matches.all(axis=1).mean()),
+                     **{f"ql_{c}": float(matches[c].mean()) for c in matches.columns}})
+    return pd.DataFrame(rows)
+
+
+def candidates(stage_one: pd.DataFrame, top: int) -> pd.DataFrame:
+    """The maps to cross with every reading of the accelerated algorithm: those where some
+    Q-learning reading matches all of Q-learning's observations in at least one run, best first,
+    at most ``top`` of them (ties at the cut kept)."""
+    best = stage_one.groupby(["map", "family"], sort=False)["l_ql"].max().reset_index()
+    best = best[best["l_ql"] > 0].sort_values("l_ql", ascending=False, kind="stable")
+    if len(best) > top:
+        cut = best["l_ql"].iloc[top - 1]
+        best = best[best["l_ql"] >= cut]
+    return best.reset_index(drop=True)
+
+
+def write_candidates(table: str, spec_path: str, out: str, top: int = 24,
+                     obs: Observations | None = None) -> pd.DataFrame:
+    """Write the candidate maps of :func:`candidates` (from a study's per-run ``table`` and the
+    spec that generated its maps) as map files in ``out``, with their stage-one scores in their
+    header and in ``out/candidates.csv``."""
+    from pathlib import Path
+
+    from ..runs.spec import load_spec
+
+    obs = obs or Observations()
+    runs = pd.read_parquet(table)
+    chosen = candidates(q_learning_likelihoods(runs, obs), top)
+    sources = {s.name: s for s in load_spec(spec_path).sources}
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.glob("*.txt"):
+        old.unlink()
+    for row in chosen.itertuples():
+        header = [f"# A map of the generator's family '{row.family}' ({row.map}), kept because some",
+                  "# reading of Q-learning matches every Q-learning observation of the paper in",
+                  f"# {row.l_ql:.0%} of its runs (aql.analysis.inference: stage one; observations and",
+                  "# tolerances: aql.analysis.inference.Observations defaults).",
+                  f"# family: {row.family}"]
+        (folder / f"{row.map}.txt").write_text("\n".join(header) + "\n" + sources[row.map].text)
+    chosen.to_csv(folder / "candidates.csv", index=False, lineterminator="\n")
+    return chosen
+
+
+def main(argv=None) -> int:
+    """``python -m aql.analysis.inference candidates TABLE SPEC OUT [--top N]``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m aql.analysis.inference")
+    commands = parser.add_subparsers(dest="command", required=True)
+    command = commands.add_parser("candidates", help="write the maps for the factorial over the ensemble")
+    command.add_argument("table", help="a study's per-run table, e.g. data/sweeps/map_ensemble.parquet")
+    command.add_argument("spec", help="the spec that generated its maps")
+    command.add_argument("out", help="the folder to write the map files to")
+    command.add_argument("--top", type=int, default=24)
+    args = parser.parse_args(argv)
+    chosen = write_candidates(args.table, args.spec, args.out, args.top)
+    print(f"{len(chosen)} candidate maps -> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
