@@ -1,98 +1,451 @@
-"""How fast is the protocol? Prints the figures the README quotes.
+"""How fast is the protocol? Every figure against a plain C loop of the same protocol.
 
-    .venv/bin/python benchmarks/speed.py            # about a minute on 2 cores
-    .venv/bin/python benchmarks/speed.py --quick    # fewer seeds everywhere
+    .venv/bin/python benchmarks/speed.py              # about two minutes on 2 shared cores
+    .venv/bin/python benchmarks/speed.py --quick      # fewer seeds and repetitions
+    .venv/bin/python benchmarks/speed.py --tutorial   # also the slow tutorial-style baseline
 
-1. Training steps per second on one core, each algorithm: the compiled loop
-   running the whole protocol (training and greedy runs) seed after seed in
-   one process, compile time excluded.
-2. The full protocol for 1,000 seeds x 2 algorithms, wall clock of a fresh
-   process (interpreter start, imports and numba's cache load included),
-   using every core; and the same through the command line, CSV included.
-3. The same protocol as a tutorial-style plain-Python loop (numpy per step,
-   benchmarks/tutorial_baseline.py) on one core, extrapolated to 1,000 seeds
-   x 2 algorithms: the baseline of the speed-up.
+The yardstick is benchmarks/c_reference/protocol.c: the protocol of Tables I
+and II in plain C99 (cc -O2, one core), drawing the same random numbers, so
+that its runs are aql's runs, record for record (tests/test_c_reference.py).
+
+a. Runs per second per core, aql against the C loop, both algorithms, the
+   same seeds: aql.run (all of it) and the compiled call alone.
+b. ``python -m aql run --algorithm ql --seeds 0-199`` in a fresh process,
+   against the C loop's 200 runs on one core; where the CLI's start goes.
+c. How the cost of a run grows with the episodes and with the grid.
+d. Memory per run: the arrays a run allocates, and peak RSS.
+e. (--tutorial) the tutorial-style plain-Python loop, the baseline of the speed-up.
+
+Timing. The machine's cores are shared, so every figure is a minimum over
+repetitions, and comparisons interleave their contenders in one process
+(rotating which goes first). Per-core figures are CPU time of the thread
+(``time.thread_time``; the C program reports its own CPU time per run),
+which time spent waiting for a core does not inflate; wall clock is printed
+beside it. Process figures (b, d) are wall clock of fresh processes.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
+import platform
+import pstats
+import re
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
 import aql  # noqa: E402
+import numba  # noqa: E402
+from aql.config import PAPER_TRACKED_PAIRS, Config  # noqa: E402
+from aql.learners.protocol import run_protocol  # noqa: E402
+from aql.runs.experiment import generators  # noqa: E402
+from aql.world.grid import action_index, parse_map, state_index  # noqa: E402
 from aql.world.transitions import build_world  # noqa: E402
-from tutorial_baseline import run_tutorial  # noqa: E402
+import c_reference  # noqa: E402
+
+ALGORITHMS = ("ql", "aql")
+TARGET_PER_CORE = 1.10  # aql within 10% of the C loop, per core
+TARGET_CLI = 0.8  # the 200-seed command within 0.8 of the C loop's wall on one core
 
 
-def steps_per_second(algorithm: str, n_seeds: int, grid) -> tuple[float, int]:
-    aql.run(algorithm, 10_000, grid=grid)  # compile or load from cache
+# --- timing -------------------------------------------------------------------------------------
+
+def timed(call):
+    """(CPU seconds of this thread, wall seconds) of ``call()``."""
+    cpu, wall = time.thread_time(), time.perf_counter()
+    call()
+    return time.thread_time() - cpu, time.perf_counter() - wall
+
+
+def fresh_process(command: list[str], env: dict | None = None) -> tuple[float, str, str]:
+    """Wall seconds of a fresh process from the project root, its stdout and stderr."""
     started = time.perf_counter()
-    steps = sum(int(aql.run(algorithm, s, grid=grid).train_steps.sum()) for s in range(n_seeds))
-    return steps / (time.perf_counter() - started), steps // n_seeds
+    result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True,
+                            env={**os.environ, **(env or {})})
+    seconds = time.perf_counter() - started
+    if result.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed:\n{result.stderr[-2000:]}")
+    return seconds, result.stdout, result.stderr
 
 
-def fresh_process_seconds(code: list[str]) -> float:
-    started = time.perf_counter()
-    subprocess.run(code, check=True, cwd=HERE.parent)
-    return time.perf_counter() - started
+def min_fresh(command: list[str], repeats: int) -> float:
+    return min(fresh_process(command)[0] for _ in range(repeats))
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer seeds everywhere")
-    args = parser.parse_args()
-    n_single = 30 if args.quick else 200
-    n_protocol = 200 if args.quick else 1000
-    n_baseline = 1 if args.quick else 2
-    grid = aql.load_map()
-    cores = os.cpu_count()
-    print(f"machine: {cores} cores; numpy {aql.runs.experiment.np.__version__}; "
-          f"python {sys.version.split()[0]}")
+def tracked_arrays(n_states: int):
+    """The paper's Fig. 5 pairs that exist in a world of ``n_states``, as aql.run tracks them."""
+    pairs = [(s, a) for s, a in PAPER_TRACKED_PAIRS if s <= n_states]
+    return (np.array([state_index(s, n_states) for s, _ in pairs], dtype=np.int64),
+            np.array([action_index(a) for _, a in pairs], dtype=np.int64))
 
-    print(f"\n1. compiled loop, one core, {n_single} seeds each (whole protocol, compile excluded)")
-    rates = {}
-    for algorithm in aql.ALGORITHMS:
-        rate, per_run = steps_per_second(algorithm, n_single, grid)
-        rates[algorithm] = rate
-        print(f"   {algorithm:>3}: {rate / 1e6:6.1f} million training steps/s "
-              f"({per_run:,} training steps per run)")
 
-    print(f"\n2. full protocol, {n_protocol} seeds x 2 algorithms, fresh process, {cores} workers")
-    in_memory = fresh_process_seconds([
-        sys.executable, "-c",
-        f"import aql; aql.run_seeds(['ql', 'aql'], range({n_protocol}), workers={cores})",
-    ])
-    print(f"   results in memory:        {in_memory:6.2f} s wall")
+class Contest:
+    """Per-run minima (CPU and wall) of aql.run, the compiled call and the C loop, interleaved."""
+
+    def __init__(self, algorithm: str, grid, config: Config, seeds, with_run: bool = True):
+        self.algorithm, self.grid, self.config, self.seeds = algorithm, grid, config, list(seeds)
+        self.world = build_world(grid, config.slip, config.slip_model)
+        self.settings = config.settings(accelerated=algorithm == "aql")
+        self.tracked = tracked_arrays(grid.n_states)
+        names = ("run", "call", "c") if with_run else ("call", "c")
+        self.cpu = {name: np.full(len(self.seeds), np.inf) for name in names}
+        self.wall = {name: np.full(len(self.seeds), np.inf) for name in names}
+        self.steps = None
+        self.call(self.seeds[0])  # compile, or load from numba's cache
+
+    def call(self, seed):
+        return run_protocol(self.world, self.settings, *generators(seed), *self.tracked,
+                            0, -1, 0)
+
+    def measure(self, repeats: int) -> "Contest":
+        names = list(self.cpu)
+        for repeat in range(repeats):
+            shift = repeat % len(names)
+            for name in names[shift:] + names[:shift]:
+                if name == "c":
+                    result = c_reference.run_c(self.algorithm, self.seeds, self.config, self.grid)
+                    self.cpu["c"] = np.minimum(self.cpu["c"], result.run_cpu_seconds)
+                    self.wall["c"] = np.minimum(self.wall["c"], result.run_seconds)
+                    self.steps = result.training_steps / len(self.seeds)
+                    continue
+                for j, seed in enumerate(self.seeds):
+                    if name == "run":
+                        cpu, wall = timed(lambda: aql.run(self.algorithm, seed, self.config,
+                                                          self.grid))
+                    else:
+                        rngs = generators(seed)
+                        cpu, wall = timed(lambda: run_protocol(
+                            self.world, self.settings, *rngs, *self.tracked, 0, -1, 0))
+                    self.cpu[name][j] = min(self.cpu[name][j], cpu)
+                    self.wall[name][j] = min(self.wall[name][j], wall)
+        return self
+
+    def per_run(self, name: str, clock: str = "cpu") -> float:
+        """Mean over the seeds of the per-run minimum, seconds."""
+        return float(np.mean((self.cpu if clock == "cpu" else self.wall)[name]))
+
+
+# --- the sections ---------------------------------------------------------------------------------
+
+def machine() -> None:
+    model = next((line.split(":", 1)[1].strip() for line in
+                  Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")),
+                 platform.processor() or "?") if Path("/proc/cpuinfo").exists() else "?"
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cc = c_reference.compiler()
+    cc_version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
+    load = os.getloadavg() if hasattr(os, "getloadavg") else ("?",)
+    print(f"machine: {os.cpu_count()} cores ({usable} usable), {model}; load average "
+          f"{', '.join(f'{x:.2f}' for x in load)} at the start (others share these cores)")
+    print(f"         python {sys.version.split()[0]}, numpy {np.__version__}, "
+          f"numba {numba.__version__}, {cc_version.splitlines()[0]} (C loop: "
+          f"{cc} {' '.join(c_reference.COMPILE)})")
+
+
+def section_a(grid, seeds, repeats: int) -> None:
+    print(f"\na. runs per second per core: aql against the C loop, reconstruction map, "
+          f"Config() (500 episodes), seeds {seeds[0]}-{seeds[-1]}")
+    print(f"   CPU time of each run, minimum over {repeats} interleaved repetitions, then the mean "
+          "over the seeds; ratio = aql's time / C's (target <= "
+          f"{TARGET_PER_CORE:.2f}); wall-clock ratio in brackets")
+    print(f"   {'':4} {'C loop':>10} {'compiled call':>24} {'aql.run':>24}  {'steps/run':>9}")
+    contests = {}
+    for algorithm in ALGORITHMS:
+        contest = Contest(algorithm, grid, Config(), seeds).measure(repeats)
+        contests[algorithm] = contest
+        c_time = contest.per_run("c")
+        cells = []
+        for name in ("call", "run"):
+            ratio = contest.per_run(name) / c_time
+            wall_ratio = contest.per_run(name, "wall") / contest.per_run("c", "wall")
+            mark = "ok" if ratio <= TARGET_PER_CORE else "over"
+            cells.append(f"{1 / contest.per_run(name):6.1f}/s {ratio:5.2f}x {mark:4} "
+                         f"[{wall_ratio:4.2f}]")
+        print(f"   {algorithm:4} {1 / c_time:8.1f}/s {cells[0]:>24} {cells[1]:>24}  "
+              f"{contest.steps:9,.0f}")
+
+    print("\n   aql.run's Python around the compiled call, per run (CPU, minima as above):")
+    world_seconds = min(timed(lambda: build_world(grid))[0] for _ in range(200))
+    generator_seconds = min(timed(lambda: generators(0))[0] for _ in range(200))
+    tiny = parse_map("SG\n", "<1x2>")
+    tiny_world, tiny_settings = build_world(tiny), Config(episodes=1).settings(True)
+    tiny_tracked = (np.array([0], dtype=np.int64), np.array([0], dtype=np.int64))
+    run_protocol(tiny_world, tiny_settings, *generators(0), *tiny_tracked, 0, -1, 0)
+    fixed = np.inf
+    for seed in range(300):
+        rngs = generators(seed)
+        fixed = min(fixed, timed(lambda: run_protocol(tiny_world, tiny_settings, *rngs,
+                                                      *tiny_tracked, 0, -1, 0))[0])
+    for algorithm, contest in contests.items():
+        overhead = contest.per_run("run") - contest.per_run("call")
+        print(f"   {algorithm:4} aql.run - compiled call = {overhead * 1e6:6.0f} us "
+              f"({overhead / contest.per_run('run'):.0%} of aql.run)")
+    print(f"        of which build_world(map): {world_seconds * 1e6:.0f} us; generators(seed), "
+          f"three numpy Generators: {generator_seconds * 1e6:.0f} us; the rest is aql.run's own "
+          "checks and the RunRecord")
+    print(f"        and inside the compiled call, a fixed cost of {fixed * 1e6:.0f} us per call "
+          "(a 1-episode run on a 1x2 map: unboxing the world, the settings and three fresh "
+          "Generators, allocating and boxing the records)")
+    profile = cProfile.Profile()
+    one_episode = Config(episodes=1)
+    aql.run("ql", 0, one_episode, grid)
+    profile.enable()
+    for seed in range(100):
+        aql.run("ql", seed, one_episode, grid)
+    profile.disable()
+    stats = pstats.Stats(profile).stats
+    total = sum(entry[2] for entry in stats.values())
+    top = sorted(stats.items(), key=lambda item: -item[1][2])[:5]
+    print("        cProfile of 100 one-episode aql.run calls, the functions with the most own "
+          "time (cProfile inflates small calls):")
+    for (file, line, name), entry in top:
+        where = Path(file).name if file != "~" else "builtin"
+        print(f"          {entry[2] / total:5.1%}  {name} ({where}:{line})")
+
+
+def startup_breakdown(repeats: int) -> None:
+    python = sys.executable
+    pieces = [
+        ("interpreter: python -c pass", [python, "-c", "pass"]),
+        ("+ import aql", [python, "-c", "import aql"]),
+        ("+ import aql.runs.experiment (numpy, pandas, numba, the compiled modules)",
+         [python, "-c", "import aql.runs.experiment"]),
+        ("+ the compiled loop from numba's cache and one tiny run (warm_up)",
+         [python, "-c", "import aql.runs.experiment as e; e.warm_up()"]),
+        ("python -m aql run --help (the CLI's parser)", [python, "-m", "aql", "run", "--help"]),
+    ]
+    print(f"   start-up of a fresh process, wall, minimum of {repeats}:")
+    for label, command in pieces:
+        print(f"     {min_fresh(command, repeats):6.2f} s  {label}")
+    code = textwrap.dedent("""
+        import time
+        import aql.runs.experiment as e
+        started = time.perf_counter()
+        e.warm_up()
+        print(time.perf_counter() - started)
+    """)
+    loads = [float(fresh_process([python, "-c", code])[1].split()[-1]) for _ in range(repeats)]
+    print(f"     {min(loads):6.2f} s  of which warm_up itself (numba's cache load + a 1-episode "
+          "run), timed inside the process")
     with tempfile.TemporaryDirectory() as folder:
-        through_cli = fresh_process_seconds([
-            sys.executable, "-m", "aql", "run", "--algorithm", "ql", "--algorithm", "aql",
-            "--seeds", f"0-{n_protocol - 1}", "--out", f"{folder}/bench.csv", "--quiet",
-        ])
-    print(f"   python -m aql run ... CSV: {through_cli:6.2f} s wall")
+        _, _, stderr = fresh_process([python, "-X", "importtime", "-m", "aql", "run",
+                                      "--algorithm", "ql", "--seeds", "0-0", "--episodes", "1",
+                                      "--workers", "1", "--quiet", "--out", f"{folder}/one.csv"])
+    own: dict[str, int] = {}
+    for line in stderr.splitlines():
+        match = re.match(r"import time:\s+(\d+) \|\s+(\d+) \|\s+(\S+)", line)
+        if match:
+            package = match.group(3).split(".")[0]
+            own[package] = own.get(package, 0) + int(match.group(1))
+    top = sorted(own.items(), key=lambda item: -item[1])[:10]
+    print(f"   python -X importtime of the same command (1 seed, 1 episode): "
+          f"{sum(own.values()) / 1e6:.2f} s of imports; by package (the modules' own time):")
+    print("     " + ", ".join(f"{name} {us / 1e6:.2f} s" for name, us in top))
 
-    print(f"\n3. tutorial-style plain-Python loop (numpy per step), one core, "
-          f"{n_baseline} seed(s) per algorithm")
+
+def section_b(grid, repeats: int, n_seeds: int = 200) -> None:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    print(f"\nb. python -m aql run --algorithm ql --seeds 0-{n_seeds - 1} --out <tmp>.csv: a fresh "
+          f"process (start, imports, numba's cache load, {cores} cores as the command chooses, "
+          f"the CSV), wall, minimum of {repeats}")
+    def command_seconds(*extra: str) -> float:
+        """Minimum wall of the command, each time into a new folder (no checkpoint to reuse)."""
+        times = []
+        for _ in range(repeats):
+            with tempfile.TemporaryDirectory() as folder:
+                times.append(fresh_process([
+                    sys.executable, "-m", "aql", "run", "--algorithm", "ql",
+                    "--seeds", f"0-{n_seeds - 1}", "--out", f"{folder}/bench.csv", "--quiet",
+                    *extra])[0])
+        return min(times)
+
+    cli = command_seconds()
+    one_worker = command_seconds("--workers", "1")
+    c_runs = [c_reference.run_c("ql", range(n_seeds), Config(), grid) for _ in range(repeats)]
+    c_wall = min(result.wall for result in c_runs)
+    ratio = cli / c_wall
+    print(f"   the command: {cli:6.2f} s;  the C loop, the same {n_seeds} runs in one process on "
+          f"one core (its start and input included): {c_wall:6.2f} s")
+    verdict = "ok" if ratio <= TARGET_CLI else "over"
+    print(f"   ratio {ratio:.2f} (target <= {TARGET_CLI}: {verdict});"
+          f" the command with --workers 1: {one_worker:6.2f} s ({one_worker / c_wall:.2f})")
+    startup_breakdown(repeats)
+
+
+def scaled_map(size: int):
+    """An open size x size map: S bottom-left, four goals at the far corner, some fail cells."""
+    try:
+        from aql.world import mapgen
+    except ImportError:
+        mapgen = None
+    if mapgen is not None and hasattr(mapgen, "generate_map") and hasattr(mapgen, "Constraints"):
+        constraints = mapgen.Constraints(height=size, width=size, path_length=None,
+                                         free_states=(), goal_next_to=None)
+        # the first draw of family 'scattered' whose goals lie together in the far corner (a
+        # 'block'), else near it ('scattered'), else along the far edge ('strip')
+        preference = ("block", "scattered", "strip")
+        draws = [mapgen.generate_map("scattered", index, 2008, constraints) for index in range(12)]
+        chosen = min(draws, key=lambda g: (preference.index(g.parameters.get("goal_layout"))
+                                           if g.parameters.get("goal_layout") in preference
+                                           else len(preference), g.index))
+        how = (f"aql.world.mapgen 'scattered' map {chosen.index} (goals: "
+               f"{chosen.parameters.get('goal_layout')} {chosen.parameters.get('goal_states')})")
+        return chosen.grid, how
+    rng = np.random.default_rng(np.random.SeedSequence(2008, spawn_key=(size,)))
+    cells = np.full((size, size), ".")
+    cells[0, 0] = "S"
+    cells[-2:, -2:] = "G"  # the far corner, rows counted from the bottom
+    free = np.argwhere(cells == ".")
+    for row, col in free[rng.choice(len(free), size=max(1, size * size // 40), replace=False)]:
+        if row + col > 2 and (row < size - 3 or col < size - 3):  # keep S and the goals open
+            cells[row, col] = "F"
+    text = "\n".join("".join(row) for row in cells[::-1]) + "\n"
+    return parse_map(text, f"<{size}x{size}>"), "a seeded maker in speed.py (no aql.world.mapgen)"
+
+
+def section_c(grid, episode_counts, sizes, seeds, repeats: int) -> None:
+    print(f"\nc. the cost of one run as it grows: the compiled call and the C loop, CPU ms per run "
+          f"(minimum over {repeats} repetitions, mean over seeds {seeds[0]}-{seeds[-1]}), "
+          "ns per training step")
+    print(f"   {'':28} {'ql: C':>9} {'aql':>9} {'ratio':>6} {'ns/step':>8}   "
+          f"{'aql: C':>9} {'aql':>9} {'ratio':>6} {'ns/step':>8}")
+
+    def row(label, grid, config, seeds):
+        cells = []
+        for algorithm in ALGORITHMS:
+            contest = Contest(algorithm, grid, config, seeds, with_run=False).measure(repeats)
+            c_time, call_time = contest.per_run("c"), contest.per_run("call")
+            cells.append(f"{c_time * 1e3:9.2f} {call_time * 1e3:9.2f} {call_time / c_time:6.2f} "
+                         f"{call_time / contest.steps * 1e9:8.1f}")
+        print(f"   {label:28} {cells[0]}   {cells[1]}")
+
+    for episodes in episode_counts:
+        row(f"reconstruction, {episodes} episodes", grid, Config(episodes=episodes), seeds)
+    for size in sizes:
+        big, how = scaled_map(size)
+        print(f"   {size}x{size}: {how}, {len(big.states_of_kind('F'))} fail cells")
+        row(f"{size}x{size}, 500 episodes", big, Config(), seeds[:2] if size > 20 else seeds)
+
+
+def run_arrays_bytes(record, config: Config, n_states: int, n_actions: int) -> tuple[int, int]:
+    """(bytes of the arrays a run returns, bytes of its working arrays not returned)."""
+    returned = sum(getattr(record, name).nbytes for name in vars(record)
+                   if isinstance(getattr(record, name), np.ndarray))
+    # read from aql/learners/protocol.py: ln(1 - pF) and the tau of each blame per pair, the
+    # greedy run's stamps and paths, the first-visit marks, QT and the probabilities of a state,
+    # the ring of the last 2c + 1 pairs
+    working = (2 * n_states * n_actions * 8 + n_states * 8 + 2 * (config.greedy_cap + 1) * 8
+               + n_states + 2 * n_actions * 8 + 2 * (2 * config.c + 1) * 8)
+    return returned, working
+
+
+def section_d(grid, n_seeds: int) -> None:
+    config = Config()
+    record = aql.run("ql", 0, config, grid)
+    n_states, n_actions = record.q_normal.shape
+    returned, working = run_arrays_bytes(record, config, n_states, n_actions)
+    print(f"\nd. memory per run (reconstruction, Config(): {config.episodes} episodes, "
+          f"{n_states} states x {n_actions} actions)")
+    print(f"   arrays a run allocates, from their sizes: {returned / 1024:.0f} KiB returned in its "
+          f"RunRecord (tables, per-episode records, path) + {working / 1024:.0f} KiB of working "
+          "arrays freed at its end")
+    from aql.runs import experiment
+    if hasattr(experiment, "run_bytes"):
+        estimate = experiment.run_bytes(config, n_states)
+        print(f"   (aql.runs.experiment.run_bytes, the estimate aql checks memory with: "
+              f"{estimate / 1024:.0f} KiB)")
+    code = textwrap.dedent(f"""
+        import os, resource
+        import aql
+        from aql.runs.experiment import warm_up
+
+        def rss():  # (resident now, peak), KiB
+            resident = int(open("/proc/self/statm").read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+            return resident // 1024, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+        grid = aql.load_map()
+        warm_up()
+        aql.run("ql", 0, grid=grid)
+        points = [rss()]
+        for seed in range({n_seeds}):
+            aql.run("ql", seed, grid=grid)
+        points.append(rss())
+        kept = [aql.run("ql", seed, grid=grid) for seed in range({n_seeds})]
+        points.append(rss())
+        print(*(value for point in points for value in point))
+    """)
+    values = [int(x) for x in fresh_process([sys.executable, "-c", code])[1].split()]
+    (base, base_peak), (dropped, dropped_peak), (held, held_peak) = zip(values[::2], values[1::2])
+    print(f"   RSS of a process running ql seeds one after another (/proc/self/statm now; "
+          "resource.getrusage peak), MiB:")
+    print(f"     after imports, numba's cache load and one run:   {base / 1024:6.1f} now, "
+          f"{base_peak / 1024:6.1f} peak")
+    print(f"     after {n_seeds} more runs, each record dropped:     {dropped / 1024:6.1f} now, "
+          f"{dropped_peak / 1024:6.1f} peak ({(dropped - base) / n_seeds:+.1f} KiB per run)")
+    print(f"     after {n_seeds} more runs, every RunRecord kept:    {held / 1024:6.1f} now, "
+          f"{held_peak / 1024:6.1f} peak ({(held - dropped) / n_seeds:+.1f} KiB per record kept)")
+    program = c_reference.build()
+    text = c_reference.input_text("ql", range(n_seeds), config, grid, 2008)
+    code = textwrap.dedent(f"""
+        import resource, subprocess, sys, tempfile
+        with tempfile.TemporaryDirectory() as folder:
+            subprocess.run([{str(program)!r}, folder + "/out.bin"], input=sys.stdin.read(),
+                           text=True, check=True, capture_output=True)
+        print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+    """)
+    result = subprocess.run([sys.executable, "-c", code], input=text, capture_output=True,
+                            text=True, check=True)
+    print(f"     the C loop, the same {n_seeds} runs, all their records kept: "
+          f"{int(result.stdout) / 1024:.1f} MiB peak")
+
+
+def section_e(grid, per_core_rates: dict, n_baseline: int) -> None:
+    from tutorial_baseline import run_tutorial
+
+    print(f"\ne. tutorial-style plain-Python loop (numpy per step, "
+          f"benchmarks/tutorial_baseline.py), one core, {n_baseline} seed(s) per algorithm, wall")
     world = build_world(grid)
-    baseline_total = 0.0
-    for algorithm in aql.ALGORITHMS:
+    for algorithm in ALGORITHMS:
         started = time.perf_counter()
         steps = sum(run_tutorial(world, algorithm == "aql", s)[0] for s in range(n_baseline))
         seconds = time.perf_counter() - started
         rate = steps / seconds
-        baseline_total += seconds / n_baseline * n_protocol
-        print(f"   {algorithm:>3}: {rate / 1e3:6.1f} thousand training steps/s "
-              f"({rates[algorithm] / rate:,.0f}x slower than the compiled loop)")
-    print(f"   {n_protocol} seeds x 2 algorithms would take about {baseline_total / 60:,.0f} min "
-          f"on one core, {baseline_total / cores / 60:,.0f} min on {cores}: "
-          f"{baseline_total / cores / in_memory:,.0f}x the compiled protocol")
+        print(f"   {algorithm:>3}: {rate / 1e3:6.1f} thousand training steps/s; the compiled loop "
+              f"runs {per_core_rates[algorithm] / rate:,.0f}x as many")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer seeds and repetitions")
+    parser.add_argument("--tutorial", action="store_true",
+                        help="also time the tutorial-style baseline (slow)")
+    args = parser.parse_args()
+    quick = args.quick
+    grid = aql.load_map()
+    c_reference.build()
+    machine()
+    section_a(grid, list(range(4 if quick else 8)), 4 if quick else 10)
+    section_b(grid, 1 if quick else 3)
+    section_c(grid, (100, 500, 2000) if quick else (100, 250, 500, 1000, 2000),
+              (20, 50, 100), list(range(2 if quick else 4)), 2 if quick else 6)
+    section_d(grid, 50 if quick else 200)
+    if args.tutorial:
+        rates = {}
+        for algorithm in ALGORITHMS:
+            contest = Contest(algorithm, grid, Config(), range(4), with_run=False).measure(3)
+            rates[algorithm] = contest.steps / contest.per_run("call")
+        section_e(grid, rates, 1 if quick else 2)
 
 
 if __name__ == "__main__":

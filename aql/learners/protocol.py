@@ -199,9 +199,11 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
 
     In a world with the four actions of a grid, they are passed as the tuple
     GRID_ACTIONS, whose length numba knows when it compiles: every loop over
-    the actions of a state (eqs. (1) and (3)) is then unrolled, which made the
-    protocol about 25% faster (benchmarks/speed.py). Any other number of
-    actions runs the same loop with ``range(n_actions)``.
+    the actions of a state (eqs. (1) and (3)) is then unrolled, which made
+    Q-learning's runs about 20% faster and the accelerated algorithm's about 5%
+    (benchmarks/speed.py measures the loop against a plain C one). Any other
+    number of actions runs the same loop with ``range(n_actions)``; the price
+    is a second compilation of the loop when numba's cache is cold.
     """
     if world.valid.shape[1] == len(GRID_ACTIONS):
         return protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,

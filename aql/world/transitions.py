@@ -179,10 +179,14 @@ def step(n_outcomes, cum_prob, state, action, rng):
     """The outcome ``k`` of ``action`` in ``state``: drawn from ``rng`` only if there are several.
 
     Called with ``world.n_outcomes`` and ``world.cum_prob``; the caller reads
-    ``world.next_state[state, action, k]``, ``reward`` and ``kind``. Measured:
-    with the draw written inline here, or with numba's ``inline="always"``,
-    the deterministic loop ran 1.4-2 times slower; as it stands (small enough
-    for LLVM to inline, the draw out of line) it runs as fast as a plain lookup.
+    ``world.next_state[state, action, k]``, ``reward`` and ``kind``. In a world
+    that is not ``stochastic`` every ``k`` is 0, and the compiled loop skips
+    the call (``step(...) if world.stochastic else 0``): the lookup of
+    ``n_outcomes`` it saves cost the paper's deterministic protocol 2-5%.
+    Measured: with the draw written inline here, or with numba's
+    ``inline="always"``, the deterministic loop ran 1.4-2 times slower; as it
+    stands (small enough for LLVM to inline, the draw out of line) it costs a
+    lookup and a branch.
     """
     n = n_outcomes[state, action]
     if n == 1:
