@@ -176,6 +176,164 @@ def ranked(cells: pd.DataFrame, top: int = 10) -> pd.DataFrame:
     return out.sort_values(["l", "soft_score"], ascending=False, kind="stable").head(top)
 
 
+def all_marginals(cells: pd.DataFrame, columns) -> pd.DataFrame:
+    """:func:`marginal` for each of ``columns``, as one long table (column, value, masses)."""
+    parts = []
+    for column in columns:
+        table = marginal(cells, column).rename(columns={column: "value"})
+        table.insert(0, "column", column)
+        table["value"] = table["value"].astype(str)
+        parts.append(table)
+    return pd.concat(parts, ignore_index=True)
+
+
+def overview(cells: pd.DataFrame, reconstruction: pd.DataFrame, stage_one: pd.DataFrame) -> pd.DataFrame:
+    """The inference in a few numbers (quantity, value)."""
+    rows = [
+        ("stage one: (map, Q-learning reading) cells", len(stage_one)),
+        ("stage one: cells where some Q-learning run matches every Q-learning observation",
+         int((stage_one["l_ql"] > 0).sum())),
+        ("stage one: maps with such a cell", int(stage_one.loc[stage_one["l_ql"] > 0, "map"].nunique())),
+        ("stage two: maps crossed with every reading", int(cells["map"].nunique())),
+        ("stage two: (map, reading) cells", len(cells)),
+        ("stage two: cells where some Q-learning run matches everything of Q-learning", int((cells["l_ql"] > 0).sum())),
+        ("stage two: cells where some accelerated run matches everything of the accelerated algorithm",
+         int((cells["l_aql"] > 0).sum())),
+        ("stage two: cells where both do (the posterior's support)", int((cells["l"] > 0).sum())),
+        ("largest joint likelihood of a cell", float(cells["l"].max())),
+        ("largest Q-learning likelihood of a cell", float(cells["l_ql"].max())),
+        ("largest accelerated likelihood of a cell", float(cells["l_aql"].max())),
+        ("the reconstruction: largest Q-learning likelihood over its readings", float(reconstruction["l_ql"].max())),
+        ("the reconstruction: largest accelerated likelihood", float(reconstruction["l_aql"].max())),
+        ("the reconstruction: largest joint likelihood", float(reconstruction["l"].max())),
+    ]
+    for name in [c for c in cells.columns if c.startswith(("ql_", "aql_"))]:
+        rows.append((f"stage two: share of runs matching {name} (mean over cells)", float(cells[name].mean())))
+        rows.append((f"the reconstruction: share matching {name} (best reading)", float(reconstruction[name].max())))
+    return pd.DataFrame(rows, columns=["quantity", "value"])
+
+
+def figure_alt(prediction: dict, marginals: pd.DataFrame) -> str:
+    """The text alternative of the inference figure."""
+    if prediction.get("mass", 0) == 0:
+        return "No cell has any weight: the predictive distribution is empty."
+    return (f"(a) The accelerated algorithm's convergence episode predicted from Q-learning's "
+            f"observations alone: converges in {prediction['p_converges']:.0%} of the weight, median "
+            f"{prediction['convergence_median']:.0f}, 90% between {prediction['convergence_q05']:.0f} "
+            f"and {prediction['convergence_q95']:.0f} (episodes beyond the last mean never); "
+            f"P(at or before the paper's 81) = {prediction['p_convergence_at_most_observed']:.1%}. "
+            f"(b) Its final length: P(the paper's 33 within tolerance) = {prediction['p_final_matches']:.0%}. "
+            f"(c) Prior and posterior mass of each reading's levels.")
+
+
+def save_consistent(best: pd.DataFrame, runs: pd.DataFrame, folder, factors, obs: Observations) -> pd.DataFrame:
+    """Write each of the ``best`` cells as a map file in ``folder`` (old ones removed): the map,
+    and in its header the reading (every factor's level), its likelihoods and the observations'
+    tolerances. The map text comes from the spec that ran it (the factorial over the ensemble)."""
+    import json
+    from pathlib import Path
+
+    from ..paths import SWEEPS_DIR
+    from ..runs.spec import load_spec
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.glob("*.txt"):
+        old.unlink()
+    sources = {s.name: s for s in load_spec(SWEEPS_DIR / "factorial_ensemble.yaml").sources}
+    rows = []
+    for rank, row in enumerate(best.itertuples(index=False), start=1):
+        row = row._asdict()
+        options = {f: _plain(row[f]) for f in factors if f != "reading"}
+        # the reading label carries METHOD.md #9 in the factorial specs
+        match = runs[(runs["map"] == row["map"]) & (runs["reading"] == row["reading"])].iloc[0]
+        options.update(max_steps=int(match["max_steps"]), max_steps_is_failure=bool(match["max_steps_is_failure"]))
+        name = f"consistent_{rank}_{row['map']}"
+        header = [
+            f"# Rank {rank} of the (map, reading) cells most consistent with the paper's numbers",
+            "# (notebooks/inference.ipynb; aql.analysis.inference). Not a reconstruction of the",
+            "# paper's map: a map the text allows, under the reading below, whose runs come",
+            "# closest to what the paper reports.",
+            f"# map: {row['map']} (family {row['family']})",
+            f"# reading: {json.dumps(options, sort_keys=True)}",
+            f"# joint likelihood: {row['l']:.4g} (Q-learning {row['l_ql']:.4g}, accelerated {row['l_aql']:.4g}); "
+            f"soft score {row['soft_score']:.4g}",
+            f"# observations: {json.dumps(obs.as_dict(), sort_keys=True)}",
+            f"# family: {row['family']}",
+        ]
+        (folder / f"{name}.txt").write_text("\n".join(header) + "\n" + sources[row["map"]].text)
+        rows.append({"rank": rank, "file": f"aql/maps/consistent/{name}.txt", "map": row["map"],
+                     "family": row["family"], "reading": json.dumps(options, sort_keys=True),
+                     "l": row["l"], "l_ql": row["l_ql"], "l_aql": row["l_aql"],
+                     "soft_score": row["soft_score"]})
+    return pd.DataFrame(rows)
+
+
+def _plain(value):
+    return value.item() if hasattr(value, "item") else value
+
+
+def consistent_readings(folder) -> list[tuple[str, str, dict]]:
+    """The saved consistent cells: (map file, map name, reading options) in rank order."""
+    import json
+    from pathlib import Path
+
+    found = []
+    for path in sorted(Path(folder).glob("consistent_*.txt"), key=lambda p: int(p.stem.split("_")[1])):
+        for line in path.read_text().splitlines():
+            if line.startswith("# reading: "):
+                found.append((str(path), path.stem, json.loads(line.removeprefix("# reading: "))))
+                break
+    return found
+
+
+def verdict(summary: pd.DataFrame, marginals: pd.DataFrame, prediction: dict, saved: pd.DataFrame,
+            stage_one: pd.DataFrame, obs: Observations, paper: dict) -> str:
+    """The inference notebook's verdict, from its numbers."""
+    value = dict(zip(summary["quantity"], summary["value"]))
+    lines = []
+    lines.append(
+        f"**Stage one.** Of {value['stage one: (map, Q-learning reading) cells']:.0f} (map, Q-learning "
+        f"reading) cells, {value['stage one: cells where some Q-learning run matches every Q-learning observation']:.0f} "
+        f"have a Q-learning run matching all of the paper's Q-learning observations, on "
+        f"{value['stage one: maps with such a cell']:.0f} maps; on the reconstruction, none under any "
+        f"reading (its largest Q-learning likelihood: {value['the reconstruction: largest Q-learning likelihood over its readings']:.2f}).")
+    support = value["stage two: cells where both do (the posterior's support)"]
+    lines.append(
+        f"**Everything at once.** Of {value['stage two: (map, reading) cells']:.0f} cells crossing "
+        f"{value['stage two: maps crossed with every reading']:.0f} maps with every reading of the "
+        f"accelerated algorithm, {value['stage two: cells where some accelerated run matches everything of the accelerated algorithm']:.0f} "
+        f"have an accelerated run matching its observations (81 within {obs.convergence_tolerance:g} "
+        f"episodes, 33 actions{', reward 971.3' if obs.use_reward else ''}), and {support:.0f} have "
+        f"both algorithms matching (largest joint likelihood {value['largest joint likelihood of a cell']:.3g}).")
+    if support > 0:
+        post = marginals[marginals["posterior"] > 0]
+        leading = []
+        for column in [c for c in dict.fromkeys(post["column"]) if c not in ("map",)]:
+            top = post[post["column"] == column].iloc[0]
+            prior = marginals[(marginals["column"] == column) & (marginals["value"] == top["value"])]["prior"].iloc[0]
+            leading.append(f"{column} = {top['value']} ({top['posterior']:.0%}, prior {prior:.0%})")
+        lines.append("Where the posterior mass lies: " + "; ".join(leading) + ".")
+    else:
+        lines.append("No world in the prior reproduces every number the paper reports within these "
+                     "tolerances: the posterior is empty, and the ranking below is by the softer score.")
+    if prediction.get("mass", 0) > 0:
+        lines.append(
+            f"**Q-learning's numbers alone predict** for the accelerated algorithm: it converges in "
+            f"{prediction['p_converges']:.0%} of the predictive weight, median episode "
+            f"{prediction['convergence_median']:.0f} (90% between {prediction['convergence_q05']:.0f} and "
+            f"{prediction['convergence_q95']:.0f}; beyond 500 means never); the paper's 81 or earlier has "
+            f"probability {prediction['p_convergence_at_most_observed']:.1%}, 81 within "
+            f"{obs.convergence_tolerance:g} episodes {prediction['p_convergence_matches']:.1%}, its 33 "
+            f"actions {prediction['p_final_matches']:.0%}, everything it reports at once "
+            f"{prediction['p_all_match']:.1%}.")
+    if len(saved):
+        b = saved.iloc[0]
+        lines.append(f"The most consistent cell: {b['map']} (family {b['family']}) under {b['reading']} "
+                     f"(joint likelihood {b['l']:.3g}), saved as {b['file']}.")
+    return "\n\n".join(lines)
+
+
 def q_learning_likelihoods(runs: pd.DataFrame, obs: Observations, cell=("map", "reading")) -> pd.DataFrame:
     """Stage one: per cell, the share of Q-learning's runs matching all its observations (and each
     alone). Q-learning's observations do not depend on the readings that cannot change it, so this

@@ -77,3 +77,102 @@ def margin_probability(runs: pd.DataFrame, margin: float = PAPER_MARGIN,
         "independent_pairs": independent,
         "same_seed": float(((same_seed["difference"] >= margin) & converged_pair).mean()),
     }
+
+
+OPTION_COLUMNS = ("fail_ends_episode", "q_normal_on_fail", "q_fail_tau", "reblame", "p_fail_decay",
+                  "blamed_pairs", "greedy_values", "max_steps", "max_steps_is_failure")
+
+
+def worlds(factorial_cells, consistent, n_consistent: int) -> list[dict]:
+    """The worlds of the statistics notebook: the reconstruction under the default readings and
+    under the combination of readings whose accelerated median converges first in the factorial
+    on it (``factorial_cells``: the readings notebook's table), and the first ``n_consistent`` cells
+    the inference saved (``consistent``: :func:`aql.analysis.inference.consistent_readings`)."""
+    from ..paths import PAPER_MAP
+
+    found = [{"name": "the reconstruction, default readings", "map": str(PAPER_MAP), "options": {},
+              "key": "reconstruction-default"}]
+    cells = pd.read_csv(factorial_cells)
+    aql = cells[(cells["algorithm"] == "aql") & cells["convergence_median"].notna()]
+    if len(aql):
+        best = aql.sort_values(["convergence_median", "converged"], ascending=[True, False],
+                               kind="stable").iloc[0]
+        options = {c: _plain(best[c]) for c in OPTION_COLUMNS}
+        defaults = {"fail_ends_episode": True, "q_normal_on_fail": False, "q_fail_tau": "current",
+                    "reblame": "replace", "p_fail_decay": 1.0, "blamed_pairs": "l+1",
+                    "greedy_values": "total", "max_steps": 100_000, "max_steps_is_failure": False}
+        changed = {k: v for k, v in options.items() if v != defaults[k]}
+        found.append({"name": "the reconstruction, the accelerated algorithm's fastest readings",
+                      "map": str(PAPER_MAP), "options": changed, "key": "reconstruction-fastest"})
+    for rank, (path, name, options) in enumerate(consistent[:n_consistent], start=1):
+        found.append({"name": f"consistent #{rank} ({name.split('_', 2)[2]})", "map": path,
+                      "options": options, "key": name})
+    return found
+
+
+def _plain(value):
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.floating,)):
+        return float(value)
+    return value
+
+
+def world_table(runs: pd.DataFrame, resamples: int = 2000) -> pd.DataFrame:
+    """Per world: each algorithm's median convergence episode (never = later than any) with its
+    95% bootstrap interval, the share converging, the paired comparison on the same seeds, and the
+    chance that one run of each shows the paper's margin."""
+    rows = []
+    for world, group in runs.groupby("world", sort=False):
+        episodes = int(group["episodes"].iloc[0])
+        row = {"world": world, "map": group["map"].iloc[0], "seeds": group["seed"].nunique()}
+        for algorithm in ("ql", "aql"):
+            part = group[group["algorithm"] == algorithm]
+            conv = convergence_or_never(part)
+            median, low, high = median_interval(conv, resamples=resamples)
+            row[f"{algorithm}_converged"] = float((conv <= episodes).mean())
+            row[f"{algorithm}_median"] = median if median <= episodes else np.nan
+            row[f"{algorithm}_ci_low"] = low if low <= episodes else np.nan
+            row[f"{algorithm}_ci_high"] = high if high <= episodes else np.nan
+            reached = part[part["final_greedy_end"] == "goal"]["final_greedy_steps"]
+            row[f"{algorithm}_final_median"] = float(reached.median()) if len(reached) else np.nan
+        test = paired_test(paired(group))
+        row.update({"aql_first": test["aql_first"], "ql_first": test["ql_first"],
+                    "same_episode": test["ties"], "median_difference": test["median_difference"],
+                    "wilcoxon_p": test["wilcoxon_p"]})
+        margin = margin_probability(group)
+        row.update({"p_margin_independent": margin["independent_pairs"],
+                    "p_margin_same_seed": margin["same_seed"]})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _fmt(x) -> str:
+    return "never" if pd.isna(x) else f"{x:.0f}"
+
+
+def figure_alt(table: pd.DataFrame) -> str:
+    parts = [f"{r.world}: Q-learning median {_fmt(r.ql_median)}, accelerated {_fmt(r.aql_median)}, "
+             f"accelerated first on {r.aql_first:.0%} of seeds" for r in table.itertuples()]
+    return ("Histograms of the convergence episode of each algorithm over the seeds of each world, "
+            "and the paired differences. " + "; ".join(parts) + ".")
+
+
+def verdict(table: pd.DataFrame, paper: dict, n_seeds: int) -> str:
+    lines = []
+    for r in table.itertuples():
+        ci = lambda a: ("never" if pd.isna(getattr(r, f"{a}_median")) else
+                        f"{getattr(r, f'{a}_median'):.0f} [95% CI {_fmt(getattr(r, f'{a}_ci_low'))}–"
+                        f"{_fmt(getattr(r, f'{a}_ci_high'))}]")
+        lines.append(
+            f"**{r.world}** ({r.seeds} seeds): Q-learning converges in {r.ql_converged:.0%} of runs, median "
+            f"episode {ci('ql')}; the accelerated algorithm in {r.aql_converged:.0%}, median {ci('aql')}. "
+            f"On the same seeds the accelerated algorithm converges first on {r.aql_first:.0%} of them "
+            f"(Q-learning first on {r.ql_first:.0%}; median difference {r.median_difference:+.0f} episodes"
+            + (f", Wilcoxon p = {r.wilcoxon_p:.2g}" if not pd.isna(r.wilcoxon_p) else "") + "). "
+            f"One run of each shows it ahead by the paper's {paper['ql']['convergence_episode'] - paper['aql']['convergence_episode']} "
+            f"episodes or more with probability {r.p_margin_independent:.1%} (independent runs; "
+            f"{r.p_margin_same_seed:.1%} on the same seed).")
+    return "\n\n".join(lines)

@@ -60,7 +60,16 @@ def main(args) -> int:
         bar.close()
     path, rows = write_runs(sweep)
     if args.table is not None:
+        from ..provenance import write_sidecar
+        from ..runs.spec import code_fingerprint
+
         write_runs(sweep, args.table)
+        write_sidecar(args.table, {
+            "spec": spec.name, "spec_file": args.spec.name, "runs": rows,
+            "grid_points": len(sweep.points), "tasks": len(sweep.tasks),
+            "seeds": len(spec.seeds), "root_seed": spec.root_seed,
+            "result_code_fingerprint": code_fingerprint(),
+        })
     if not args.quiet:
         print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points ({len(sweep.tasks)} "
               f"tasks) in {time.perf_counter() - started:.1f} s -> {path}", file=sys.stderr)

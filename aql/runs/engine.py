@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .spec import RESULT_MODULES, Spec, Task
+from .spec import Spec, Task, code_fingerprint
 from .store import (
     BadPartition,
     StoreError,
@@ -61,9 +61,7 @@ class Terminated(KeyboardInterrupt):
 
 
 def _code_fingerprint() -> str:
-    from ..jit import source_fingerprint
-
-    return source_fingerprint(RESULT_MODULES)
+    return code_fingerprint()
 
 
 # --- one task -------------------------------------------------------------------------------

@@ -35,7 +35,7 @@ import hashlib
 import itertools
 import json
 from dataclasses import asdict, dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -334,13 +334,11 @@ class Task:
     record_episodes: tuple[str, ...]
 
     def key(self) -> str:
-        from ..jit import source_fingerprint
-
         blob = json.dumps({
             "world": self.source.key_data(), "config": asdict(self.config),
             "algorithm": self.algorithm, "seeds": list(self.seeds), "root_seed": self.root_seed,
             "tracked": None if self.tracked_pairs is None else [list(p) for p in self.tracked_pairs],
-            "episodes": list(self.record_episodes), "code": source_fingerprint(RESULT_MODULES),
+            "episodes": list(self.record_episodes), "code": code_fingerprint(),
         }, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
@@ -348,6 +346,16 @@ class Task:
 # The modules whose code decides what a task computes: an edit to any starts new partitions.
 RESULT_MODULES = ("config", "learners/equations", "learners/protocol", "world/transitions",
                   "world/grid", "runs/experiment", "runs/records", "analysis/convergence")
+
+
+@lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """The hash of :data:`RESULT_MODULES` as this process first read them, then kept: the code it
+    runs, even if the files are edited while a sweep goes on. A worker forked from the client
+    inherits the client's; a Dask worker computes its own, and refuses tasks if it differs."""
+    from ..jit import source_fingerprint
+
+    return source_fingerprint(RESULT_MODULES)
 
 
 @dataclass(frozen=True)
