@@ -24,12 +24,13 @@ ROWS = (10.55, 8.55, 6.85, 5.15, 3.45, 1.55)
 _BOXES = [
     ("environment", "Environment: the 20 x 20 grid world",
      r"reward $r$: $+100$ goal, $-100$ fail, $0$ otherwise", "",
-     "aql.world.transitions.step", MID, ROWS[0], 5.6, 1.15, "box", "#e8f1fb"),
+     "aql.world.transitions.World.next_state; aql.world.transitions.step", MID, ROWS[0], 5.6, 1.15, "box",
+     "#e8f1fb"),
     ("fail_test", "s' a fail state?", "", "",
-     "aql.world.transitions.World.is_fail", MID, ROWS[1], 3.0, 1.45, "diamond", "#fff4d6"),
+     "aql.world.transitions.World.kind", MID, ROWS[1], 3.0, 1.45, "diamond", "#fff4d6"),
     ("trace", "Trace of the episode (the memory)",
      r"last $2c+1$ pairs $(s_i, a_i)$, $m$ = its length", "",
-     "aql.learners.protocol.run_protocol", LEFT, ROWS[1], 4.4, 1.15, "box", "#fdecea"),
+     "aql.learners.protocol.protocol_loop", LEFT, ROWS[1], 4.4, 1.15, "box", "#fdecea"),
     ("trace_length", "Length l by eq. (4)",
      r"$l = 2c$ if $m > 2c$; $c+1$ if $m > c+1$; else $\min(c-1, m-1)$", "(4)",
      "aql.learners.equations.trace_length", LEFT, ROWS[2], 4.4, 1.15, "box", "#fdecea"),
@@ -42,7 +43,7 @@ _BOXES = [
     ("q_normal", "Normal value QN by eq. (1)",
      r"$Q_N(s,a) \leftarrow Q_N + \alpha\,(r + \gamma\,\mathrm{max}_{a'}\,Q_N(s',a') - Q_N)$", "(1)",
      "aql.learners.equations.q_learning_target; aql.learners.equations.q_learning_update",
-     RIGHT, ROWS[1], 4.7, 1.15, "box", "#e9f7ef"),
+     RIGHT, ROWS[1], 5.3, 1.15, "box", "#e9f7ef"),
     ("q_total", "Total value, in eq. (3)", r"$Q_T = Q_N + Q_F$", "(3)",
      "aql.learners.protocol.total_values", MID, ROWS[4], 3.4, 1.15, "box", "#f2f2f2"),
     ("temperature", "Temperature by eq. (6)", r"$\tau = \max(\tau_{max} - k,\ \tau_{min})$", "(6)",
@@ -61,7 +62,7 @@ _ARROWS = [
     ("environment", "bottom", "fail_test", "top", "v", None, "s, a, r, s'", MID + 0.15, 9.55, "left"),
     ("environment", "left", "trace", "top", "hv", None, "(s, a) at every step", 4.2, 10.75, "center"),
     ("fail_test", "left", "trace", "right", "h", None, "yes", 5.85, 8.7, "center"),
-    ("fail_test", "right", "q_normal", "left", "h", None, "no", 10.05, 8.7, "center"),
+    ("fail_test", "right", "q_normal", "left", "h", None, "no", 9.82, 8.7, "center"),
     ("trace", "bottom", "trace_length", "top", "v", None, "m", LEFT + 0.12, 7.86, "left"),
     ("trace_length", "bottom", "failure_probability", "top", "v", None, "l", LEFT + 0.12, 6.0, "left"),
     ("failure_probability", "bottom", "q_fail", "top", "v", None, "pF", LEFT + 0.12, 4.3, "left"),
@@ -74,6 +75,9 @@ _ARROWS = [
 ]
 ARROW_COLUMNS = ["source", "source_side", "target", "target_side", "route", "lane", "label",
                  "label_x", "label_y", "label_ha"]
+
+# What the diamond reads: the kind of the transition taken, as the loop tests it.
+FAIL_TEST = "kind[s, a, k] == INTO_FAIL"
 
 # The box drawn around the fail branch, and the function that carries it out.
 GROUPS = [("aql.learners.protocol.blame_trace", "fail branch of Table II",
@@ -120,11 +124,30 @@ def check_functions(boxes: pd.DataFrame, groups=GROUPS) -> pd.DataFrame:
             line = first + next(i for i, text in enumerate(lines) if text.lstrip().startswith("def "))
             where = f"aql/{file.rsplit('/aql/', 1)[-1]}:{line}"
             doc = (inspect.getdoc(plain) or "").splitlines()[0] if inspect.getdoc(plain) else ""
-        else:  # a field of a NamedTuple, e.g. World.is_fail
+        else:  # a field of a NamedTuple, e.g. World.kind
             where = f"field of {name.rsplit('.', 1)[0]}"
             doc = ""
         rows.append({"box": key, "function": name, "defined_at": where, "doc": doc})
     return pd.DataFrame(rows)
+
+
+def diagram_alt_text(boxes: pd.DataFrame, arrows: pd.DataFrame, groups=GROUPS) -> str:
+    """What :func:`plot_block_diagram` draws, in words: every block and every arrow."""
+    titles = dict(zip(boxes["key"], boxes["title"]))
+    blocks = "; ".join(
+        f"{title}" + (f" {eq}" if eq and eq not in title else "")
+        + (f", a diamond testing {FAIL_TEST}" if shape == "diamond" else "")
+        + f" ({functions.replace('; ', ', ')})"
+        for title, eq, functions, shape in zip(boxes["title"], boxes["equation"], boxes["function"],
+                                               boxes["shape"]))
+    links = "; ".join(f"{titles[s]} to {titles[t]}" + (f" ({label})" if label else "")
+                      for s, t, label in zip(arrows["source"], arrows["target"], arrows["label"]))
+    group = "; ".join(f"a dashed box around {', '.join(titles[k] for k in members)} marks the {what} "
+                      f"({name})" for name, what, members in groups)
+    return (f"Block diagram of {len(boxes)} blocks, each with its equation where it has one and the aql "
+            f"name that computes it: "
+            f"{blocks}. Arrows: {links}. {group[0].upper() + group[1:]}." if group else
+            f"Block diagram of {len(boxes)} blocks: {blocks}. Arrows: {links}.")
 
 
 # --- drawing --------------------------------------------------------------------
@@ -178,7 +201,7 @@ def plot_block_diagram(boxes: pd.DataFrame, arrows: pd.DataFrame, groups=GROUPS,
                                  linewidth=1.2, zorder=2))
             ax.text(x, y + 0.16, box["title"], ha="center", va="center", fontsize=10,
                     weight="bold", zorder=3)
-            ax.text(x, y - 0.2, "is_fail[s']", ha="center", va="center", fontsize=7.5,
+            ax.text(x, y - 0.2, FAIL_TEST, ha="center", va="center", fontsize=7,
                     family="monospace", color="#1f4e99", zorder=3)
             continue
         ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h,

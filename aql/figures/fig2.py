@@ -121,6 +121,22 @@ def wall_summary(trace: pd.DataFrame, grid: GridMap) -> dict:
     }
 
 
+def traces_alt_text(panels: Sequence[dict], shown: int = 12) -> str:
+    """What :func:`plot_traces` draws, in words, from the same ``panels``."""
+    parts = [f"Rows of state-action boxes, one row per episode n-3 .. n+1, the last {shown} pairs of each "
+             "ending in the state it entered; the pairs blamed when an episode failed are coloured by the "
+             "pF eq. (5) gave them, from pmin (light) to pmax (dark red) on the action into the fail state."]
+    for panel in panels:
+        episodes = panel["episodes"]
+        rows = "; ".join(
+            f"{e.label} (episode {e.episode}): {e.outcome}, m = {e.m}"
+            + (f", {e.blamed} pairs blamed" if e.outcome == "fail" else "")
+            for e in episodes.itertuples())
+        title = "; ".join(" ".join(line.split()) for line in panel["title"].splitlines())
+        parts.append(f"Panel {title}. {rows}.")
+    return " ".join(parts)
+
+
 def _box(ax, x, y, w, h, face, edge="#606060", lw=0.8):
     ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0,rounding_size=0.08",
                                 facecolor=face, edgecolor=edge, linewidth=lw))

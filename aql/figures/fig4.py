@@ -81,6 +81,34 @@ def _annotate_example(ax, run: pd.DataFrame, color: str, text: str, cap: int, si
                 arrowprops={"arrowstyle": "-", "color": color, "linewidth": 0.7})
 
 
+def learning_curve_alt_text(curves: pd.DataFrame, example_notes: dict, paper: dict, cap: int = 1000,
+                            example_seed: int = 0, n_seeds: int | None = None) -> str:
+    """What :func:`plot_learning_curve` draws, in words, from the same data."""
+    variants = [v for v in STYLES if v in set(curves["variant"])]
+    last = curves[curves["episode"] == curves["episode"].max()].set_index("variant")
+    styles = {"-": "solid", ":": "dotted", "-.": "dash-dotted"}
+
+    def name(v):
+        return f"{STYLES[v]['label']} ({styles.get(STYLES[v]['linestyle'], 'dashed')})"
+
+    def length(x):
+        return f"{cap} (no goal)" if x >= cap else f"{x:.0f}"
+
+    episode = int(curves["episode"].max())
+    return (
+        f"Three panels against the episode, 1 to {episode}, greedy actions to a goal on a log scale, "
+        f"{cap} standing for a greedy run that fails or loops. "
+        f"(a) One run, seed {example_seed}: " + "; ".join(
+            f"{name(v)}, {example_notes[v].removeprefix('ours: ')}" for v in variants if v in example_notes)
+        + f". (b) The median and interquartile band over {n_seeds} seeds; at episode {episode} the median is "
+        + ", ".join(f"{length(last.loc[v, 'median'])} for {STYLES[v]['label']}" for v in variants)
+        + f". (c) The share of seeds whose greedy run reaches a goal; at episode {episode} "
+        + ", ".join(f"{100 * last.loc[v, 'reach_fraction']:.0f}% for {STYLES[v]['label']}" for v in variants)
+        + ". Stars and dashed verticals mark the paper's claims: " + "; ".join(
+            f"{ALGORITHM_STYLE[a]['label']} after episode {c['convergence_episode']} with "
+            f"{c['final_greedy_steps']} actions" for a, c in paper.items()) + ".")
+
+
 def plot_learning_curve(
     curves: pd.DataFrame,
     example: pd.DataFrame,

@@ -1,21 +1,77 @@
 """Fig. 5: Q(s,a) against episode, Q-learning (solid) against the accelerated algorithm (dotted).
 
-:func:`plot_q_values` takes what the notebook computed (no experiment runs
-here): for each tracked pair, QN after each episode for one seed and the
-median (with interquartile band) over seeds, and the value the pair should
-converge to. Panel (a) holds the pairs near the goals, panel (b) the
-"arbitrarily chosen" ones; one column per pair, since their values differ
-by orders of magnitude.
+:func:`pair_summaries` reduces the runs of one algorithm to what the figure and
+the tables show; :func:`plot_q_values` takes what the notebook computed (no
+experiment runs here): for each tracked pair, QN after each episode for one
+seed and the median (with interquartile band) over seeds, and the pair's
+optimal value, 100 x 0.9^k. A pair's QN has *converged* when it stays within a
+tolerance of that optimal value to the end of the run. Panel (a) holds the
+pairs near the goals, panel (b) the "arbitrarily chosen" ones; one column per
+pair, since their values differ by orders of magnitude.
 """
 
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
+
+from ..analysis.convergence import settle_episode
+from ..runs.experiment import pair_column
 
 from matplotlib.offsetbox import AnchoredOffsetbox, HPacker, TextArea
 
 from .fig4 import STYLES, VARIANT_STYLE
+
+
+def pair_summaries(frame: pd.DataFrame, variant: str, example_q: np.ndarray, pairs: pd.DataFrame,
+                   tolerance: float) -> tuple[pd.DataFrame, list[dict]]:
+    """Per tracked pair, for one algorithm's runs (``frame``: rows of (seed, episode) with the
+    ``q_S_A`` and ``updates_S_A`` columns of :func:`aql.run_seeds`): the median and quartiles
+    of QN after each episode, with ``example_q[episode, j]`` of one seed beside them, and a
+    summary over seeds.
+
+    ``pairs``: rows with ``pair``, ``state``, ``action``, ``optimal`` and
+    ``paper: Q-learning never visited``, in the order of the tracked columns of ``example_q``.
+    Returns the per-episode table and one summary dict per pair: seeds that never updated
+    it by eq. (1), the median episode of its first update, its final QN (median and
+    quartiles), and the seeds whose QN has converged (stays within ``tolerance`` times
+    the optimal value of it to the end, :func:`aql.analysis.convergence.settle_episode`)
+    with the median episode from which it has.
+    """
+    frame = frame.sort_values(["seed", "episode"])
+    n_seeds = frame["seed"].nunique()
+    n_episodes = len(frame) // n_seeds
+    episodes, summaries = [], []
+    for j, info in enumerate(pairs.to_dict("records")):
+        pair = (info["state"], info["action"])
+        q = frame[pair_column("q", pair)].to_numpy().reshape(n_seeds, n_episodes)
+        updates = frame[pair_column("updates", pair)].to_numpy().reshape(n_seeds, n_episodes)
+        q1, q2, q3 = np.percentile(q, [25, 50, 75], axis=0)
+        episodes.append(pd.DataFrame({
+            "variant": variant, "pair": info["pair"], "episode": np.arange(1, n_episodes + 1),
+            "median": q2, "q1": q1, "q3": q3, "example_seed_q": example_q[:, j],
+            "seeds_updated": (updates > 0).sum(axis=0),
+        }))
+        converged_from = settle_episode(q, info["optimal"], tolerance)  # NaN if it ends outside
+        converged = ~np.isnan(converged_from)
+        ever = updates[:, -1] > 0
+        first_update = np.where(ever, np.argmax(updates > 0, axis=1) + 1, np.nan).astype(float)
+        final_q = q[:, -1]
+        summaries.append({
+            "variant": variant, "pair": info["pair"], "seeds": n_seeds,
+            "never_updated": int((~ever).sum()),
+            "paper_never_visited": bool(info["paper: Q-learning never visited"]) and variant == "ql",
+            "first_update_median_episode": float(np.nanmedian(first_update)) if ever.any() else np.nan,
+            "optimal": info["optimal"],
+            "final_q_median": float(np.median(final_q)),
+            "final_q_q1": float(np.percentile(final_q, 25)),
+            "final_q_q3": float(np.percentile(final_q, 75)),
+            "seeds_converged": int(converged.sum()),
+            "converged_from_median_episode": float(np.nanmedian(converged_from)) if converged.any() else np.nan,
+            "final_updates_median": float(np.median(updates[:, -1])),
+        })
+    return pd.concat(episodes, ignore_index=True), summaries
 
 
 def _never_box(ax, never_updated: pd.DataFrame, pair: str, variants: list) -> None:
@@ -46,8 +102,9 @@ def plot_q_values(
 
     ``pairs``: one row per pair with ``pair`` (label, e.g. 'Q(394,1)'),
     ``panel`` ('a' or 'b'), ``description`` (a short line for the title) and
-    ``expected`` (the converged value). ``medians``: rows of (variant, pair,
-    episode, median, q1, q3); ``example``: rows of (variant, pair, episode, q).
+    ``optimal`` (the optimal value, 100 x 0.9^k, which a converged QN reaches). ``medians``:
+    rows of (variant, pair, episode, median, q1, q3); ``example``: rows of (variant, pair,
+    episode, q).
     Variants: 'ql', 'aql' and optionally 'aql_qnof'. ``never_updated``: rows of
     (variant, pair, never_updated, seeds), written into the median plots.
     """
@@ -70,7 +127,7 @@ def plot_q_values(
                 continue
             info = these.iloc[col]
             for ax in (ax_seed, ax_med):
-                ax.axhline(info["expected"], color="#555555", linewidth=0.8, linestyle="--", zorder=1)
+                ax.axhline(info["optimal"], color="#555555", linewidth=0.8, linestyle="--", zorder=1)
                 ax.axhline(0, color="#cccccc", linewidth=0.6, zorder=0)
                 ax.grid(axis="x", color="#eeeeee", linewidth=0.6)
                 ax.tick_params(labelsize=7)
@@ -84,12 +141,12 @@ def plot_q_values(
                                     alpha=0.10 if v in VARIANT_STYLE else 0.18, linewidth=0)
                 ax_med.plot(agg["episode"], agg["median"], color=style["color"],
                             linestyle=style["linestyle"], linewidth=width(v), zorder=3 if v == "aql" else 2)
-            low = min(0.0, info["expected"])
-            high = max(0.0, info["expected"])
+            low = min(0.0, info["optimal"])
+            high = max(0.0, info["optimal"])
             span = high - low
             for ax in (ax_seed, ax_med):
                 ax.set_ylim(low - 0.12 * span, high + 0.30 * span)
-            ax_seed.set_title(f"{info['pair']}: {info['description']}\nexpected {info['expected']:.4g} (dashed)",
+            ax_seed.set_title(f"{info['pair']}: {info['description']}\noptimal value {info['optimal']:.4g} (dashed)",
                               fontsize=8)
             if never_updated is not None:
                 _never_box(ax_med, never_updated, info["pair"], variants)
@@ -104,7 +161,8 @@ def plot_q_values(
     handles = [plt.Line2D([], [], color=STYLES[v]["color"], linestyle=STYLES[v]["linestyle"],
                           linewidth=width(v) + 0.3, label=STYLES[v]["label"]) for v in variants]
     handles += [plt.Line2D([], [], color="#555555", linestyle="--", linewidth=0.8,
-                           label="expected converged value: 100 x 0.9^k, k = actions from the next state to a goal (-100 into a fail state)"),
+                           label="optimal value, which a converged QN reaches: 100 x 0.9^k, k = fewest actions "
+                                 "from the next state into a goal (-100 into a fail state)"),
                 plt.Rectangle((0, 0), 1, 1, color="#888888", alpha=0.25, label="interquartile band over seeds")]
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=7.5, frameon=False)
     fig.suptitle(

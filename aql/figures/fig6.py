@@ -7,6 +7,13 @@ action by :func:`path_table`; :func:`check_greedy_path` holds it to
 Config. :func:`value_map` gives, per state, the value the greedy rule follows
 and its greedy action; :func:`failure_facts` the counts a note on a failed panel
 may state. :func:`plot_optimal_path` draws one panel per run.
+
+Two words for the values along a path. They have *settled* when each equals
+goal_reward * gamma**k, k the actions still to take on this path after it: the
+values eq. (1) reaches when the run keeps following this path. They have
+*converged* when each equals its optimal value, goal_reward * gamma**k with k
+the fewest actions from the state the move leads to into a goal: on a path
+longer than the shortest, values settle without converging.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import SymLogNorm
 
-from ..world.grid import ACTION_MOVES, FAIL, GOAL, REWARD_GOAL, GridMap
+from ..world.grid import ACTION_MOVES, FAIL, GOAL, REWARD_FAIL, REWARD_GOAL, GridMap, distance_to_goal
 from ..world.transitions import build_world
 from ..learners.protocol import GOAL as OUTCOME_GOAL
 from ..learners.protocol import GREEDY_ENDS, greedy_path
@@ -46,9 +53,11 @@ def path_table(record, grid: GridMap) -> tuple[pd.DataFrame, str]:
 
     Columns: step, state, action, next_state, q_normal, q_fail, q_total,
     p_fail of the pair taken, ``ties`` (how many valid actions of the state
-    share the largest followed value) and, when the run ends at a goal, k =
-    actions still to take after this one and the converged value
-    goal_reward * gamma**k. Returns the table and how the run ended ('goal',
+    share the largest followed value), ``optimal_q`` (the pair's optimal value: the goal reward
+    into a goal, the fail reward into a fail state, else goal_reward * gamma**d with d the
+    fewest actions from the next state into a goal) and, when the run ends at a goal, k =
+    actions still to take after this one and ``settled_q`` = goal_reward * gamma**k, the
+    value along this path. Returns the table and how the run ended ('goal',
     'fail', 'loop', 'cap'). A greedy run that restarts from S after a fail
     state (``greedy_on_fail='restart'``) takes its next action from S.
     """
@@ -71,14 +80,31 @@ def path_table(record, grid: GridMap) -> tuple[pd.DataFrame, str]:
                      "p_fail": record.p_fail[s, a],
                      "ties": int((table[s, valid] == table[s, valid].max()).sum())})
     path = pd.DataFrame(rows, columns=PATH_COLUMNS)
+    distance = distance_to_goal(grid)
+    nxt = path["next_state"].to_numpy(dtype=int) - 1
+    kinds = grid.cells.ravel()[nxt] if len(path) else np.array([], dtype="<U1")
+    path["optimal_q"] = np.where(kinds == GOAL, REWARD_GOAL, np.where(
+        kinds == FAIL, REWARD_FAIL, np.where(distance[nxt] >= 0,
+                                             REWARD_GOAL * config.gamma ** distance[nxt].astype(float), np.nan)))
     end = GREEDY_ENDS[int(record.greedy_end[-1])]
     if end == "goal":
         path["k"] = len(path) - path["step"]
-        path["converged_q"] = REWARD_GOAL * config.gamma ** path["k"].astype(float)
+        path["settled_q"] = REWARD_GOAL * config.gamma ** path["k"].astype(float)
     else:
         path["k"] = np.nan
-        path["converged_q"] = np.nan
+        path["settled_q"] = np.nan
     return path, end
+
+
+def describe_end(path: pd.DataFrame, end: str) -> str:
+    """How a greedy run of :func:`path_table` ended, in words."""
+    if end == "goal":
+        return f"reaches goal {path['next_state'].iloc[-1]} in {len(path)} actions"
+    if end == "fail":
+        return f"enters fail state {path['next_state'].iloc[-1]} after {len(path)} actions"
+    if end == "loop":
+        return f"loops: after {len(path)} actions it is back in state {path['next_state'].iloc[-1]}"
+    return f"stopped at the cap, {len(path)} actions"
 
 
 def check_greedy_path(record, grid: GridMap) -> bool:
@@ -150,7 +176,7 @@ def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 6
     ``rule`` names the greedy rule in the subtitle (:func:`greedy_rule`).
     """
     n = len(panels)
-    fig, axes = plt.subplots(1, n, figsize=(5.6 * n + 0.6, 7.3), squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(1, n, figsize=(5.6 * n + 0.6, 7.8), squeeze=False, layout="constrained")
     norm = SymLogNorm(linthresh=1.0, vmin=-100.0, vmax=100.0, base=10)
     cmap = plt.get_cmap("RdBu")
     image = None

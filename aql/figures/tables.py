@@ -2,7 +2,8 @@
 
 The code column is pulled from the source at run time (:func:`inspect.getsourcelines`
 of the compiled functions' ``py_func``), located by markers: comments that
-are already in :func:`aql.learners.protocol.run_protocol` and code substrings. A
+are already in :func:`aql.learners.protocol.protocol_loop` (the loop that
+:func:`aql.learners.protocol.run_protocol` runs) and code substrings. A
 marker that is missing, or no longer unique, raises :class:`MarkerError`
 naming it, so a notebook breaks rather than shows a stale table.
 
@@ -99,7 +100,7 @@ def snippet(function, start: str, end: str | None = None) -> Snippet:
 # PDF's text, restored: s', a'). Each row: Table I line, Table II line, where aql does it
 # as (function, start marker, end marker), and a note. A row with both table lines empty
 # is something aql does that the pseudo code leaves out; the note says which reading.
-R = learners.run_protocol
+R = learners.protocol_loop  # the loop of both algorithms (run_protocol calls it)
 B = learners.blame_trace
 ALGORITHM_ROWS = [
     ("Initialize all Q(s, a) values", "Initialize all QN(s, a) values",
@@ -124,15 +125,18 @@ ALGORITHM_ROWS = [
      "so this is Boltzmann over Q with the same tau schedule (#18)"),
     ("Take the action, a, and observe a reward, r, and a next state, s'",
      "Take the action, a, and observe a reward, r, and a next state, s'",
-     [(R, "# take the action, a,", "r = world.reward[s_next]")],
-     "deterministic grid: +100 goal, -100 fail, 0 otherwise"),
+     [(R, "# take the action, a,", "r = world.reward[s, a, k]")],
+     "outcome k of the world's transition table (aql.world.transitions): next state and reward "
+     "(+100 goal, -100 fail, 0 otherwise); in the paper's deterministic world k = 0 and "
+     "aql.world.transitions.step is not called"),
     ("", "",
-     [(R, "m += 1", "trace_actions[position] = a")],
+     [(R, "m += 1", None), (R, "position = position + 1", "trace_actions[position] = a")],
      "not in the pseudo code: the memory Table II needs, the last 2c + 1 pairs of the "
      "episode; m counts them"),
     ("", "If (Fail State)",
-     [(R, "fail = world.is_fail[s_next]", "if st.accelerated and fail:")],
-     "with accelerated off this branch is never taken: the same loop is Table I"),
+     [(R, "fail = world.kind[s, a, k] == INTO_FAIL", None), (R, "if st.accelerated and fail:", None)],
+     "the kind of the transition taken (aql.world.transitions.INTO_FAIL); with accelerated off "
+     "this branch is never taken: the same loop is Table I"),
     ("", "Calculate length, l, using (4) to be discounted in QF",
      [(R, "# l by (4), pF from m - l to m by (5), QF by (2)", "record_offset)"),
       (B, "l = trace_length(m, st.c)", None)],
@@ -156,14 +160,14 @@ ALGORITHM_ROWS = [
     ("Until s is a goal state", "Until s is a goal state",
      [(R, "# until s is a goal state", "break")], ""),
     ("", "",
-     [(R, "if fail:", "break")],
+     [(R, "if st.fail_ends_episode:", "break")],
      "not in the pseudo code: a fail state ends the episode too (#3)"),
     ("", "",
      [(R, "if steps >= st.max_steps:", "break")],
      "not in the pseudo code: a safety limit of max_steps steps truncates an episode "
      "(with max_steps_is_failure, it is a failure, blamed by (4)-(5)) (#9)"),
     ("", "",
-     [(R, "= greedy_run(", ")")],
+     [(R, "g_end, g_steps, g_normal, g_total = greedy_run(", "path)")],
      "not in the pseudo code: the greedy run after each episode (Section IV-B, #10, #11)"),
     ("Until a desired number of episodes terminated", "Until a desired number of episodes terminated",
      [(R, "n_episodes = st.episodes", None)], "500 episodes (Config.episodes)"),
@@ -196,7 +200,8 @@ EQUATION_FUNCTIONS = {
     5: ("failure_probability",),
     6: ("temperature",),
 }
-LOOP_FUNCTIONS = ("run_protocol", "blame_trace", "greedy_run", "refresh_q_fail", "total_values")
+LOOP_FUNCTIONS = ("run_protocol", "protocol_loop", "blame_trace", "greedy_run", "refresh_q_fail",
+                  "total_values")
 
 
 def method_equations(path: Path = METHOD_PATH) -> dict[int, str]:
@@ -385,6 +390,23 @@ def to_html(frame: pd.DataFrame, code_columns=(), headers: dict | None = None,
 
 
 # --- the figure: eq. (5) ramps, eq. (2), and what (2) does to the weight in (3) ----------
+
+def fail_values_alt_text(ramps: pd.DataFrame, weights: pd.DataFrame, c: int, p_min: float, p_max: float,
+                         tau_cross: float | None = None, q_after_fail: float = -90.0) -> str:
+    """What :func:`plot_fail_values` draws, in words, from the same data."""
+    levels = sorted(int(v) for v in ramps["l"].unique())
+    taus = weights["tau"]
+    text = (f"Three panels. (a) Eq. (5): pF against the position i - m in the blamed trace, one curve per l of "
+            f"eq. (4) with c = {c} (l = {', '.join(map(str, levels))}), each rising geometrically from pmin = "
+            f"{p_min:g} at i = m - l to pmax = {p_max:g} at i = m. (b) Eq. (2): -QF = -tau ln(1 - pF) against pF "
+            "on a log scale, one curve per tau, proportional to tau. (c) The weight of a move known to fail in "
+            f"the Boltzmann choice (3), relative to an untried move, against tau from {taus.max():g} down to "
+            f"{taus.min():g} (log scales): flat at 1 - pF for the accelerated agent ({1 - p_max:.2g} for pmax, "
+            f"{1 - p_min:.2g} for pmin), falling as exp({q_after_fail:g}/tau) for Q-learning")
+    if tau_cross is not None:
+        text += f", which drops below 1 - pmax at tau = {tau_cross:.1f}"
+    return text + "."
+
 
 def plot_fail_values(ramps: pd.DataFrame, q_fail_curves: pd.DataFrame, weights: pd.DataFrame,
                      c: int, p_min: float, p_max: float, tau_cross: float | None = None,
