@@ -358,3 +358,26 @@ def test_sweep_command_writes_the_table(tmp_path, small_reference):
     pd.testing.assert_frame_equal(table_of(store), small_reference, check_exact=True)
     manifest = json.loads((store / "manifest.json").read_text())
     assert len(manifest["points"]) == 8 and manifest["name"] == "small"
+
+
+def test_a_map_can_fix_options_of_its_own(tmp_path):
+    data = dict(SMALL, maps=["fig3_reconstruction",
+                             {"map": "fig3_reconstruction", "options": {"greedy_rollouts": 3}}])
+    with pytest.raises(SpecError, match="two maps are named 'fig3_reconstruction'"):
+        parse_spec(data)
+    path = tmp_path / "other.txt"
+    path.write_text("S...G\n.F...\n")
+    spec = parse_spec(dict(SMALL, maps=["fig3_reconstruction",
+                                        {"map": str(path), "options": {"greedy_rollouts": 3}}]))
+    rollouts = {(p.source.name, p.config.greedy_rollouts) for p in spec.points()}
+    assert rollouts == {("fig3_reconstruction", 1), ("other", 3)}
+    with pytest.raises(SpecError, match=r"maps\[0\].options.greedy_rollouts: a map fixes one value"):
+        parse_spec(dict(SMALL, maps=[{"map": "fig3_reconstruction", "options": {"greedy_rollouts": [1, 2]}}]))
+    with pytest.raises(SpecError, match=r"maps\[0\].options.alpha: alpha must be in"):
+        parse_spec(dict(SMALL, maps=[{"map": "fig3_reconstruction", "options": {"alpha": 5.0}}]))
+
+
+def test_an_environments_own_rules_override_the_readings():
+    spec = parse_spec(dict(SMALL, maps=[{"gym": {"id": "CliffWalking-v1"}}], readings=[{"name": "default"}],
+                           options={}))
+    assert {p.config.fail_ends_episode for p in spec.points()} == {False}

@@ -10,6 +10,8 @@ A spec (``data/sweeps/*.yaml`` holds the ones behind the notebooks)::
       - {glob: "generated/*.txt"}      #   every file a glob (relative, sorted) matches
       - {generate: {count: 50, root_seed: 7, families: [walls, mixed]}}  # aql.world.mapgen
       - {gym: {id: FrozenLake-v1, kwargs: {map_name: 8x8}}}  # aql.world.external.world_from_spec
+      - {map: fig3_reconstruction, options: {greedy_rollouts: 10}}  # any entry may fix options
+                                       # for its own runs (they override readings and options)
     algorithms: [ql, aql]              # Table I, Table II
     seeds: 0-199                       # "A-B", a list, or {first: 0, count: 200}
     root_seed: 2008
@@ -26,6 +28,11 @@ A spec (``data/sweeps/*.yaml`` holds the ones behind the notebooks)::
 An unknown key, a value of the wrong type, an empty list (an empty grid) or a
 Config value out of range is rejected before anything runs, with a message
 naming the key. :func:`load_spec` reads a file, :func:`parse_spec` a dict.
+
+A Gymnasium world's own rules override the readings for it: CliffWalking's
+cliff sends the agent back to the start without ending the episode, so its
+runs have ``fail_ends_episode`` false (METHOD.md #3's alternative) whatever
+the reading says; the table's option columns show what its runs used.
 """
 
 from __future__ import annotations
@@ -118,6 +125,7 @@ class MapSource:
     text: str
     family: str = ""  # the generator's family, for generated maps
     path: str = ""  # where it was read from, if a file
+    fixed: tuple = ()  # (option, value) pairs the spec fixes for this map's runs
 
     @property
     def sha(self) -> str:
@@ -125,6 +133,10 @@ class MapSource:
 
     def key_data(self) -> dict:
         return {"kind": "map", "text": self.text}
+
+    @cached_property
+    def n_states(self) -> int:
+        return self.grid().n_states
 
     @cached_property
     def optimum(self) -> int:
@@ -159,6 +171,7 @@ class GymSource:
     kwargs: tuple = ()  # sorted (key, value) pairs
     family: str = "gymnasium"
     path: str = ""
+    fixed: tuple = ()  # (option, value) pairs the spec fixes for this world's runs
 
     @property
     def sha(self) -> str:
@@ -166,6 +179,10 @@ class GymSource:
 
     def key_data(self) -> dict:
         return {"kind": "gym", "id": self.env_id, "kwargs": [list(kv) for kv in self.kwargs]}
+
+    @cached_property
+    def n_states(self) -> int:
+        return int(self.world().valid.shape[0])
 
     @cached_property
     def optimum(self) -> int:
@@ -183,16 +200,21 @@ class GymSource:
     def world(self):
         return self.external().world
 
+    @cached_property
+    def conventions(self) -> dict:
+        """The options the environment's own rules fix (CliffWalking: its cliff does not end the
+        episode, METHOD.md #3's alternative): they override a spec's readings for this world."""
+        return dict(self.external().config_changes)
+
     def check(self, config: Config) -> None:
-        """Refuse a config that contradicts the environment's conventions (say, a CliffWalking
-        run whose cliff ends the episode) or asks for a slip (the table has its own)."""
+        """Refuse a config that asks for a slip (the table has its own transitions) or that
+        contradicts the environment's conventions."""
         if config.slip != 0.0:
             raise ConfigError(f"{self.name}: slip applies to grid maps; a Gymnasium world has "
                               "its own transitions")
-        for name, value in self.external().config_changes.items():
+        for name, value in self.conventions.items():
             if getattr(config, name) != value:
-                raise ConfigError(f"{self.name} needs {name}={value}: set it in the spec's "
-                                  "options or readings")
+                raise ConfigError(f"{self.name} needs {name}={value}")
 
     def runner(self, algorithm, config, root_seed, tracked_pairs):
         """``run(seed) -> RunRecord`` for many seeds of one config: the world is built once."""
@@ -234,36 +256,56 @@ def resolve_maps(entries, base: Path, where: str = "maps") -> list:
     sources = []
     for i, entry in enumerate(entries):
         here = f"{where}[{i}]"
-        if isinstance(entry, str):
-            path = base / entry
-            builtin = MAPS_DIR / f"{entry}.txt"
-            if path.is_file():
-                sources.append(_read_map(path, here))
-            elif "/" not in entry and builtin.is_file():
-                sources.append(_read_map(builtin, here))
-            else:
-                raise SpecError(f"{here}: no map file {path} and no built-in map {entry!r} "
-                                f"(built-in: {', '.join(p.stem for p in sorted(MAPS_DIR.glob('*.txt')))})")
-        elif isinstance(entry, dict) and len(entry) == 1 and "glob" in entry:
-            pattern = entry["glob"]
-            if not isinstance(pattern, str):
-                raise SpecError(f"{here}.glob: expected a pattern (text), got {pattern!r}")
-            matches = sorted(globbing.glob(str(base / pattern)))
-            if not matches:
-                raise SpecError(f"{here}.glob: {pattern!r} matches no file under {base}")
-            sources += [_read_map(Path(m), here) for m in matches]
-        elif isinstance(entry, dict) and len(entry) == 1 and "generate" in entry:
-            sources += _generated(entry["generate"], f"{here}.generate")
-        elif isinstance(entry, dict) and len(entry) == 1 and "gym" in entry:
-            sources.append(_gym(entry["gym"], f"{here}.gym"))
-        else:
-            raise SpecError(f"{here}: expected a map name or path, or one of {{glob: ...}}, "
-                            f"{{generate: ...}}, {{gym: ...}}; got {entry!r}")
+        fixed = ()
+        if isinstance(entry, dict) and "options" in entry:
+            options = entry["options"]
+            if not isinstance(options, dict):
+                raise SpecError(f"{here}.options: expected a mapping of Config options")
+            for name, value in options.items():
+                if isinstance(value, list):
+                    raise SpecError(f"{here}.options.{name}: a map fixes one value; sweep lists "
+                                    "in the spec's options")
+                _option_values(name, value, f"{here}.options")
+            fixed = tuple(sorted(options.items()))
+            entry = {k: v for k, v in entry.items() if k != "options"}
+        found = _entry_sources(entry, base, here)
+        sources += [replace(source, fixed=fixed) for source in found]
     names = [s.name for s in sources]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         raise SpecError(f"{where}: two maps are named {repeated[0]!r}; names must be unique")
     return sources
+
+
+def _entry_sources(entry, base: Path, here: str) -> list:
+    """The sources of one entry of ``maps`` (without its ``options``)."""
+    if isinstance(entry, dict) and len(entry) == 1 and "map" in entry:
+        entry = entry["map"]
+        if not isinstance(entry, str):
+            raise SpecError(f"{here}.map: expected a map name or path, got {entry!r}")
+    if isinstance(entry, str):
+        path = base / entry
+        builtin = MAPS_DIR / f"{entry}.txt"
+        if path.is_file():
+            return [_read_map(path, here)]
+        if "/" not in entry and builtin.is_file():
+            return [_read_map(builtin, here)]
+        raise SpecError(f"{here}: no map file {path} and no built-in map {entry!r} "
+                        f"(built-in: {', '.join(p.stem for p in sorted(MAPS_DIR.glob('*.txt')))})")
+    if isinstance(entry, dict) and len(entry) == 1 and "glob" in entry:
+        pattern = entry["glob"]
+        if not isinstance(pattern, str):
+            raise SpecError(f"{here}.glob: expected a pattern (text), got {pattern!r}")
+        matches = sorted(globbing.glob(str(base / pattern)))
+        if not matches:
+            raise SpecError(f"{here}.glob: {pattern!r} matches no file under {base}")
+        return [_read_map(Path(m), here) for m in matches]
+    if isinstance(entry, dict) and len(entry) == 1 and "generate" in entry:
+        return _generated(entry["generate"], f"{here}.generate")
+    if isinstance(entry, dict) and len(entry) == 1 and "gym" in entry:
+        return [_gym(entry["gym"], f"{here}.gym")]
+    raise SpecError(f"{here}: expected a map name or path, or one of {{map: ...}}, {{glob: ...}}, "
+                    f"{{generate: ...}}, {{gym: ...}} (each may carry options); got {entry!r}")
 
 
 def _generated(block, where: str) -> list[MapSource]:
@@ -383,7 +425,8 @@ class Spec:
             for reading, fixed in self.readings:
                 for combo in combos:
                     options = tuple(sorted(dict(fixed, **dict(zip(names, combo))).items()))
-                    config = Config().replace(**dict(options))
+                    config = Config().replace(**{**dict(options), **dict(source.fixed),
+                                                 **getattr(source, "conventions", {})})
                     for algorithm in self.algorithms:
                         points.append(Point(source, reading, options, config, algorithm))
         return points
