@@ -164,6 +164,8 @@ def warn_if_cap_below_path(grid: GridMap, config: Config) -> None:
     """A greedy cap below the map's shortest path can only ever record the cap: say so."""
     from ..world.grid import shortest_path_length
 
+    if config.greedy_cap >= grid.n_states - 1:  # no fail-free shortest path is that long
+        return
     shortest = shortest_path_length(grid)
     if shortest is not None and config.greedy_cap < shortest:
         warnings.warn(f"greedy_cap={config.greedy_cap} is below the shortest path of "
@@ -278,6 +280,8 @@ def run_bytes(config: Config, n_states: int, trace_capacity: int = 0) -> int:
 
 def check_memory(needed: int, what: str) -> None:
     """Refuse (ConfigError naming ``what``) a result needing more memory than is available."""
+    if needed < 2**28:  # a quarter of a GiB: nothing to ask the system about
+        return
     import psutil
 
     available = psutil.virtual_memory().available
