@@ -39,9 +39,11 @@ study-map-ensemble: $(STAMP)
 study-factorial-reconstruction: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/factorial_reconstruction.yaml --out $(STORE)/factorial_reconstruction --table data/sweeps/factorial_reconstruction.parquet
 
-## Stage one of the inference picks the generated maps the factorial below is run on.
+## Stage one of the inference picks the generated maps the factorial below is run on: those where
+## some Q-learning reading matches all of Q-learning's observations, with at least 3 of the 4 pairs
+## it "never visited" untouched (all 4 leave a single map).
 study-factorial-ensemble: $(STAMP)
-	$(PY) -m aql.analysis.inference candidates data/sweeps/map_ensemble.parquet data/sweeps/map_ensemble.yaml data/sweeps/candidate_maps
+	$(PY) -m aql.analysis.inference candidates data/sweeps/map_ensemble.parquet data/sweeps/map_ensemble.yaml data/sweeps/candidate_maps --never-visited-min 3
 	$(PY) -m aql sweep data/sweeps/factorial_ensemble.yaml --out $(STORE)/factorial_ensemble --table data/sweeps/factorial_ensemble.parquet
 
 ## Regenerate requirements.lock: environment.txt into a fresh venv (build/lock-venv), then pip freeze.

@@ -15,6 +15,13 @@ b. ``python -m aql run --algorithm ql --seeds 0-199`` in a fresh process,
 c. How the cost of a run grows with the episodes and with the grid.
 d. Memory per run: the arrays a run allocates, and peak RSS.
 e. (--tutorial) the tutorial-style plain-Python loop, the baseline of the speed-up.
+f. Sweep throughput: the same runs through the sweep engine on 1 and 2 local
+   workers and on a two-worker Dask LocalCluster.
+g. ``aql run``'s peak memory as the seed count grows (results stream to disk).
+
+The key figures also go to data/benchmark.csv (what, algorithm, value, unit,
+figure), which the README's speed table and the claims ledger read; they are
+measurements of this machine on the day, regenerated only by this script.
 
 Timing. The machine's cores are shared, so every figure is a minimum over
 repetitions, and comparisons interleave their contenders in one process
@@ -153,6 +160,14 @@ def machine() -> None:
           f"{cc} {' '.join(c_reference.COMPILE)})")
 
 
+FIGURES: list[dict] = []  # what goes to data/benchmark.csv
+
+
+def record(what: str, algorithm: str, value: float, unit: str, figure: str) -> None:
+    FIGURES.append({"what": what, "algorithm": algorithm, "value": value, "unit": unit,
+                    "figure": figure})
+
+
 def section_a(grid, seeds, repeats: int) -> None:
     print(f"\na. runs per second per core: aql against the C loop, reconstruction map, "
           f"Config() (500 episodes), seeds {seeds[0]}-{seeds[-1]}")
@@ -174,6 +189,13 @@ def section_a(grid, seeds, repeats: int) -> None:
                          f"[{wall_ratio:4.2f}]")
         print(f"   {algorithm:4} {1 / c_time:8.1f}/s {cells[0]:>24} {cells[1]:>24}  "
               f"{contest.steps:9,.0f}")
+        name = {"ql": "Q-learning", "aql": "accelerated Q-learning"}[algorithm]
+        call = contest.per_run("call")
+        record("runs per second per core, compiled loop", algorithm, 1 / call, "runs/s",
+               f"{name}: {1 / call:.0f} runs/s per core ({call / c_time:.2f}x the C loop's time; "
+               f"{contest.steps:,.0f} training steps per run)")
+        record("time per training step", algorithm, call / contest.steps * 1e9, "ns",
+               f"{name}: {call / contest.steps * 1e9:.0f} ns per training step, greedy runs included")
 
     print("\n   aql.run's Python around the compiled call, per run (CPU, minima as above):")
     world_seconds = min(timed(lambda: build_world(grid))[0] for _ in range(200))
@@ -280,6 +302,9 @@ def section_b(grid, repeats: int, n_seeds: int = 200) -> None:
     verdict = "ok" if ratio <= TARGET_CLI else "over"
     print(f"   ratio {ratio:.2f} (target <= {TARGET_CLI}: {verdict});"
           f" the command with --workers 1: {one_worker:6.2f} s ({one_worker / c_wall:.2f})")
+    record("aql run, 200 Q-learning seeds, fresh process", "ql", cli, "s",
+           f"`python -m aql run --algorithm ql --seeds 0-{n_seeds - 1}`: {cli:.2f} s wall (start "
+           f"included, both cores) against {c_wall:.2f} s for the C loop on one core ({ratio:.2f}x)")
     startup_breakdown(repeats)
 
 
@@ -425,6 +450,81 @@ def section_e(grid, per_core_rates: dict, n_baseline: int) -> None:
               f"runs {per_core_rates[algorithm] / rate:,.0f}x as many")
 
 
+def blame_cost(repeats: int = 5, calls: int = 200_000) -> None:
+    """The cost of one blame (Table II's fail branch: l by (4), pF of l + 1 pairs by (5), QF by (2)),
+    timed in a compiled loop calling aql's own blame_trace, beside a training step's."""
+    from numba import njit
+
+    from aql.learners.protocol import blame_trace
+
+    @njit
+    def many_blames(p_fail, q_fail_table, log_survival, tau_blamed, states, actions, m, st, rec, n):
+        for i in range(n):
+            blame_trace(p_fail, q_fail_table, log_survival, tau_blamed, states, actions, m,
+                        1.0 + (i % 200), st, rec, -1)
+        return p_fail[0, 0]
+
+    st = Config().settings(True)
+    shape = (400, 4)
+    ring = 2 * st.c + 1
+    args = (np.zeros(shape), np.zeros(shape), np.zeros(shape), np.ones(shape),
+            np.arange(ring, dtype=np.int64), np.zeros(ring, dtype=np.int64), 50, st, np.zeros(1))
+    many_blames(*args, 10)
+    best = min(timed(lambda: many_blames(*args, calls))[0] for _ in range(repeats))
+    per = best / calls
+    print(f"\n   one blame (eq. (4), (5) for the l + 1 = {2 * st.c + 1} pairs of a long trace, (2)): "
+          f"{per * 1e9:.0f} ns, timed over {calls:,} calls of aql.learners.protocol.blame_trace")
+    record("time per blame", "aql", per * 1e9, "ns",
+           f"one blame (l by (4), pF of {2 * st.c + 1} pairs by (5), QF by (2)): {per * 1e9:.0f} ns")
+
+
+def section_f(repeats: int, n_seeds: int = 200) -> None:
+    """Sweep throughput: the engine on 1 and 2 local workers and on a 2-worker LocalCluster."""
+    from aql.runs.engine import run_sweep
+    from aql.runs.spec import make_spec
+
+    print(f"\nf. sweep throughput: {n_seeds} Q-learning seeds on the reconstruction through the "
+          f"sweep engine (a fresh store each time; wall, minimum of {repeats}; tasks of 25 seeds)")
+    spec = make_spec([aql.load_map()], ["ql"], range(n_seeds), batch_seeds=25)
+    for label, jobs, scheduler in (("1 local worker", 1, None), ("2 local workers", 2, None),
+                                   ("Dask LocalCluster, 2 workers", 2, "local")):
+        best = np.inf
+        for _ in range(repeats):
+            with tempfile.TemporaryDirectory() as folder:
+                started = time.perf_counter()
+                run_sweep(spec, folder, jobs=jobs, scheduler=scheduler)
+                best = min(best, time.perf_counter() - started)
+        print(f"   {label:30} {best:6.2f} s  {n_seeds / best:7.1f} runs/s")
+        record(f"sweep throughput, {label}", "ql", n_seeds / best, "runs/s",
+               f"sweep engine, {label}: {n_seeds / best:.0f} Q-learning runs/s ({n_seeds} runs in {best:.1f} s)")
+
+
+def section_g(counts=(200, 1000, 5000)) -> None:
+    """Peak resident memory of ``aql run`` as the seeds grow: results stream to disk."""
+    print("\ng. peak memory of python -m aql run --algorithm aql (maximum resident set of the "
+          "command and its workers, from getrusage)")
+    for n in counts:
+        with tempfile.TemporaryDirectory() as folder:
+            code = ("import resource, subprocess, sys; subprocess.run([sys.executable, '-m', 'aql', "
+                    f"'run', '--algorithm', 'aql', '--seeds', '0-{n - 1}', '--out', '{folder}/x.csv', "
+                    "'--quiet'], check=True); "
+                    "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+            out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                 check=True).stdout
+            peak = int(out.strip().splitlines()[-1]) / 1024
+        print(f"   {n:6d} seeds: {peak:7.1f} MiB at the peak (the largest process)")
+        record(f"aql run peak memory, {n} seeds", "aql", peak, "MiB",
+               f"`aql run` with {n:,} accelerated seeds: {peak:.0f} MiB at the peak")
+
+
+def write_figures() -> None:
+    import pandas as pd
+
+    path = ROOT / "data" / "benchmark.csv"
+    pd.DataFrame(FIGURES).to_csv(path, index=False, lineterminator="\n")
+    print(f"\nthe key figures: {path.relative_to(ROOT)}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer seeds and repetitions")
@@ -436,16 +536,20 @@ def main() -> None:
     c_reference.build()
     machine()
     section_a(grid, list(range(4 if quick else 8)), 4 if quick else 10)
+    blame_cost()
     section_b(grid, 1 if quick else 3)
     section_c(grid, (100, 500, 2000) if quick else (100, 250, 500, 1000, 2000),
               (20, 50, 100), list(range(2 if quick else 4)), 2 if quick else 6)
     section_d(grid, 50 if quick else 200)
+    section_f(1 if quick else 3)
+    section_g((200, 1000) if quick else (200, 1000, 5000))
     if args.tutorial:
         rates = {}
         for algorithm in ALGORITHMS:
             contest = Contest(algorithm, grid, Config(), range(4), with_run=False).measure(3)
             rates[algorithm] = contest.steps / contest.per_run("call")
         section_e(grid, rates, 1 if quick else 2)
+    write_figures()
 
 
 if __name__ == "__main__":

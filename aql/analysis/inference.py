@@ -366,6 +366,7 @@ def write_candidates(table: str, spec_path: str, out: str, top: int = 24,
     """Write the candidate maps of :func:`candidates` (from a study's per-run ``table`` and the
     spec that generated its maps) as map files in ``out``, with their stage-one scores in their
     header and in ``out/candidates.csv``."""
+    import json
     from pathlib import Path
 
     from ..runs.spec import load_spec
@@ -381,8 +382,8 @@ def write_candidates(table: str, spec_path: str, out: str, top: int = 24,
     for row in chosen.itertuples():
         header = [f"# A map of the generator's family '{row.family}' ({row.map}), kept because some",
                   "# reading of Q-learning matches every Q-learning observation of the paper in",
-                  f"# {row.l_ql:.0%} of its runs (aql.analysis.inference: stage one; observations and",
-                  "# tolerances: aql.analysis.inference.Observations defaults).",
+                  f"# {row.l_ql:.0%} of its runs (aql.analysis.inference: stage one, with these",
+                  f"# observations and tolerances: {json.dumps(obs.as_dict(), sort_keys=True)}).",
                   f"# family: {row.family}"]
         (folder / f"{row.map}.txt").write_text("\n".join(header) + "\n" + sources[row.map].text)
     chosen.to_csv(folder / "candidates.csv", index=False, lineterminator="\n")
@@ -400,8 +401,12 @@ def main(argv=None) -> int:
     command.add_argument("spec", help="the spec that generated its maps")
     command.add_argument("out", help="the folder to write the map files to")
     command.add_argument("--top", type=int, default=24)
+    command.add_argument("--never-visited-min", type=int, default=4,
+                         help="of the four pairs Q-learning 'never visited', how many must have no "
+                              "update (Observations.never_visited_min; default 4, the paper's words)")
     args = parser.parse_args(argv)
-    chosen = write_candidates(args.table, args.spec, args.out, args.top)
+    obs = Observations(never_visited_min=args.never_visited_min)
+    chosen = write_candidates(args.table, args.spec, args.out, args.top, obs)
     print(f"{len(chosen)} candidate maps -> {args.out}")
     return 0
 

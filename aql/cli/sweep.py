@@ -31,6 +31,10 @@ def add_parser(commands) -> None:
     sweep.add_argument("--table", type=Path, default=None, metavar="FILE.parquet",
                        help="also write the per-run table there (e.g. the committed "
                             "data/sweeps/NAME.parquet of a study)")
+    sweep.add_argument("--as-stored", action="store_true",
+                       help="compute nothing: write the table (--table) of the runs the store holds, "
+                            "with the task keys its manifest recorded (runs computed by code that "
+                            "has changed since are read as they are)")
     sweep.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -53,22 +57,34 @@ def main(args) -> int:
     if args.seeds is not None:
         spec = spec.replace(seeds=parse_seeds(args.seeds, "--seeds"))
     started = time.perf_counter()
-    bar = ProgressBar(spec.name, enabled=not args.quiet)
-    try:
-        sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)
-    finally:
-        bar.close()
+    if args.as_stored:
+        from ..runs.engine import sweep_as_stored
+
+        sweep = sweep_as_stored(args.out, spec)
+    else:
+        bar = ProgressBar(spec.name, enabled=not args.quiet)
+        try:
+            sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)
+        finally:
+            bar.close()
     path, rows = write_runs(sweep)
     if args.table is not None:
         from ..provenance import write_sidecar
         from ..runs.spec import code_fingerprint
 
+        import json
+
         write_runs(sweep, args.table)
+        from ..runs.engine import computing_commit
+
+        manifest = json.loads((sweep.root / "manifest.json").read_text())
+        commit, fingerprint = computing_commit(sweep) if args.as_stored else ("", code_fingerprint())
         write_sidecar(args.table, {
             "spec": spec.name, "spec_file": args.spec.name, "runs": rows,
             "grid_points": len(sweep.points), "tasks": len(sweep.tasks),
             "seeds": len(spec.seeds), "root_seed": spec.root_seed,
-            "result_code_fingerprint": code_fingerprint(),
+            "result_code_fingerprint": fingerprint or manifest.get("code", "unknown"),
+            "computed_by_commit": commit or "the code of this sidecar's code_commit",
         })
     if not args.quiet:
         print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points ({len(sweep.tasks)} "

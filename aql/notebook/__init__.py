@@ -191,6 +191,17 @@ def markdown(text: str, *, headings: bool = False):
     return Markdown(text)
 
 
+def write_verdict(name: str, verdict, parameters: dict, output_dir: str = ""):
+    """Write a notebook's verdict: ``data/<name>_verdict.csv`` (every number it quotes, from
+    :class:`aql.analysis.verdicts.Verdict`'s facts) and ``data/<name>_verdict.md`` (its text, which
+    the README quotes); return the text for display (:func:`markdown`)."""
+    shown = markdown(verdict.text)
+    write_data(f"{name}_verdict", verdict.facts, parameters, output_dir)
+    path = output_dirs(output_dir).data / f"{name}_verdict.md"
+    path.write_text(verdict.text.rstrip() + "\n", encoding="utf-8")
+    return shown
+
+
 def show_whole_tables() -> None:
     """Tables in a notebook's outputs show every cell whole (pandas cuts text at 50 characters by
     default, and the cut is saved with the notebook)."""

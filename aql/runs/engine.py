@@ -320,7 +320,7 @@ def plan(spec: Spec):
 
 def _manifest(spec: Spec, points, keys) -> dict:
     return {
-        "name": spec.name, "spec_file": spec.path, "spec": spec.text,
+        "name": spec.name, "spec_file": spec.path, "spec": spec.text, "code": code_fingerprint(),
         "points": [{"map": p.source.name, "map_sha": p.source.sha, "family": p.source.family,
                     "reading": p.reading, "options": dict(p.options), "algorithm": p.algorithm,
                     "tasks": k} for p, k in zip(points, keys)],
@@ -351,6 +351,7 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
         raise StoreError(f"jobs must be >= 1, got {jobs}")
     progress = progress or (lambda done, total: None)
     points, keys, tasks = plan(spec)
+    check_tasks_fit(tasks.values())
     fingerprint = _code_fingerprint()
     parts = root / "parts"
     with locked(root):
@@ -391,6 +392,20 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
     return sweep
 
 
+def check_tasks_fit(tasks) -> None:
+    """Refuse, before anything runs, a task whose single run could not fit in memory (a huge
+    greedy_cap or number of episodes): the ConfigError names the parameters."""
+    from .experiment import check_memory, run_bytes
+
+    seen = set()
+    for task in tasks:
+        sizes = (task.config.episodes, task.config.greedy_cap, task.source.n_states)
+        if sizes not in seen:
+            seen.add(sizes)
+            check_memory(run_bytes(task.config, task.source.n_states),
+                         f"one run (episodes={task.config.episodes}, greedy_cap={task.config.greedy_cap})")
+
+
 def _is_done(parts, key, task) -> bool:
     try:
         check_partition(parts, key, task.seeds)
@@ -414,27 +429,107 @@ def open_sweep(root: str | Path, spec: Spec) -> Sweep:
     return Sweep(root, spec, points, keys, tasks)
 
 
-def write_runs(sweep: Sweep, path: str | Path | None = None) -> tuple[Path, int]:
+def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 100_000) -> tuple[Path, int]:
     """Write the sweep's per-run table (no per-episode arrays) to ``path`` (default
-    ``<store>/runs.parquet``), one point at a time, atomically; returns (path, rows)."""
+    ``<store>/runs.parquet``), atomically, in row groups of about ``row_group`` runs (memory stays
+    bounded; large groups compress well); returns (path, rows)."""
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
     path = Path(path) if path is not None else sweep.root / "runs.parquet"
     temporary = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    writer, rows, schema = None, 0, None
+    writer, rows, schema, pending, pending_rows = None, 0, None, [], 0
+
+    def flush():
+        nonlocal writer, pending, pending_rows
+        table = pa.concat_tables(pending, promote_options="default")
+        if writer is None:
+            writer = pq.ParquetWriter(temporary, table.schema, compression="zstd")
+        writer.write_table(table.cast(writer.schema) if table.schema != writer.schema else table,
+                           row_group_size=row_group)
+        pending, pending_rows = [], 0
+
     try:
-        for _, table in sweep.point_tables():
+        for _, table in sweep.task_tables():
             table = table.drop_columns([c for c in table.column_names if c.startswith("episode_")])
-            if writer is None:
-                schema = table.schema
-                writer = pq.ParquetWriter(temporary, schema, compression="zstd")
-            writer.write_table(table.cast(schema) if table.schema != schema else table)
+            pending.append(table)
+            pending_rows += table.num_rows
             rows += table.num_rows
+            if pending_rows >= row_group:
+                flush()
+        if pending:
+            flush()
         writer.close()
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)
     return path, rows
+
+
+def sweep_as_stored(root: str | Path, spec: Spec) -> Sweep:
+    """The sweep of ``spec`` in the store ``root`` with the task keys its manifest recorded, computing
+    nothing: the table of the runs as they were computed, even by code that has changed since (each
+    partition is still checked against its key and seeds when read)."""
+    import json
+
+    root = Path(root)
+    manifest = json.loads((root / "manifest.json").read_text())
+    points, _, tasks_now = plan(spec)
+    recorded = manifest["points"]
+    if len(recorded) != len(points):
+        raise StoreError(f"{root}: its manifest has {len(recorded)} grid points, the spec {len(points)}")
+    keys, tasks = [], {}
+    for point, entry in zip(points, recorded):
+        if (entry["map"], entry["reading"], entry["algorithm"]) != (point.source.name, point.reading, point.algorithm):
+            raise StoreError(f"{root}: its manifest is of another spec (point {entry['map']}, "
+                             f"{entry['reading']}, {entry['algorithm']})")
+        batches = spec.tasks_of(point)
+        if len(batches) != len(entry["tasks"]):
+            raise StoreError(f"{root}: its manifest's tasks do not match the spec's seeds")
+        keys.append(entry["tasks"])
+        for key, task in zip(entry["tasks"], batches):
+            tasks.setdefault(key, task)
+    missing = [k for k, t in tasks.items() if not _is_done(root / "parts", k, t)]
+    if missing:
+        raise StoreError(f"{root}: {len(missing)} of {len(tasks)} tasks are not in the store")
+    return Sweep(root, spec, points, keys, tasks)
+
+
+def computing_commit(sweep: Sweep) -> tuple[str, str]:
+    """(commit, fingerprint) of the code that computed a store's runs: the newest commit whose
+    result modules (aql.runs.spec.RESULT_MODULES) give the key of the store's first task; ('', '')
+    outside git or if none does. For a store whose manifest did not record its code."""
+    import hashlib
+    import subprocess
+
+    from ..paths import ROOT
+    from .spec import RESULT_MODULES
+
+    key = sweep.keys[0][0]
+    task = sweep.tasks[key]
+    files = [f"aql/{name}.py" for name in RESULT_MODULES]
+    try:
+        commits = subprocess.run(["git", "log", "--format=%H", "--", *files], cwd=ROOT,
+                                 capture_output=True, text=True, check=True).stdout.split()
+    except (OSError, subprocess.CalledProcessError):
+        return "", ""
+    import aql.runs.spec as spec_module
+
+    for commit in commits:
+        digest = hashlib.sha256()
+        for name in files:
+            digest.update(subprocess.run(["git", "show", f"{commit}:{name}"], cwd=ROOT,
+                                         capture_output=True, check=True).stdout)
+        fingerprint = digest.hexdigest()
+        saved = spec_module.code_fingerprint
+        spec_module.code_fingerprint = lambda f=fingerprint: f
+        try:
+            matches = task.key() == key
+        finally:
+            spec_module.code_fingerprint = saved
+        if matches:
+            return commit, fingerprint
+    return "", ""
 
 
 def load_runs(store: str | Path):

@@ -2,9 +2,9 @@ name: factorial_ensemble
 description: >
   The factorial of data/sweeps/factorial_reconstruction.yaml (the readings that can change the
   accelerated algorithm, METHOD.md #3 to #10: 384 combinations) on the generated maps whose
-  Q-learning runs match the paper's Q-learning observations (stage one of the inference:
-  data/sweeps/candidate_maps/, written by `python -m aql.analysis.inference candidates`) and on
-  the reconstruction. The safety limit that truncates a training episode without blame is
+  Q-learning runs match the paper's Q-learning observations, with at least 3 of the 4 pairs it
+  "never visited" untouched (stage one of the inference: data/sweeps/candidate_maps/, written by
+  `python -m aql.analysis.inference candidates`), and on the reconstruction. The safety limit that truncates a training episode without blame is
   10,000 steps here (100,000 on the reconstruction's own factorial), which the readings
   notebook checks against the reconstruction's 100,000. make study-factorial-ensemble runs it;
   its per-run table (data/sweeps/factorial_ensemble.parquet) is committed.

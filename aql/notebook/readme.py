@@ -1,0 +1,165 @@
+"""The README's numbers, written from data/: ``python -m aql.notebook.readme [--check]``.
+
+The README holds blocks between ``<!-- aql:NAME -->`` and ``<!-- /aql:NAME -->``;
+each is rendered here from the data files the notebooks, the studies and the
+benchmark write, so a number in the README changes when its file does.
+``make reproduce`` rewrites them; ``--check`` exits 1 naming the blocks that
+are out of date (a test runs it). Prose outside the blocks quotes no number.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from ..paths import DATA_DIR, ROOT, SWEEPS_DIR
+
+README = ROOT / "README.md"
+BLOCK = re.compile(r"(<!-- aql:(?P<name>[a-z_0-9]+) -->\n)(?P<body>.*?)(<!-- /aql:(?P=name) -->)", re.S)
+
+
+class ReadmeError(ValueError):
+    """A block the README names that cannot be rendered (a missing data file, say)."""
+
+
+def _read(name: str) -> pd.DataFrame:
+    path = DATA_DIR / name
+    if not path.exists():
+        raise ReadmeError(f"{path.relative_to(ROOT)}: missing (run the notebook or study that writes it)")
+    return pd.read_csv(path) if path.suffix == ".csv" else pd.read_parquet(path)
+
+
+def _verdict(notebook: str, paragraphs: int = 1) -> str:
+    path = DATA_DIR / f"{notebook}_verdict.md"
+    if not path.exists():
+        raise ReadmeError(f"{path.relative_to(ROOT)}: missing (run notebooks/{notebook}.ipynb)")
+    parts = path.read_text(encoding="utf-8").strip().split("\n\n")
+    return "\n\n".join(parts[:paragraphs]) if paragraphs else "\n\n".join(parts)
+
+
+def verdict_block(notebook: str, paragraphs: int = 0):
+    return lambda: _verdict(notebook, paragraphs)
+
+
+def headline() -> str:
+    table = _read("fig4_learning_curve_headline.csv")
+    names = {"ql": "Q-learning", "aql": "accelerated Q-learning, default readings",
+             "aql_qnof": "accelerated, QN also updated on a fail move (METHOD.md #4 alternative)",
+             "aql_qnof_greedy_normal": "accelerated, #4 and the greedy run over QN (#10)"}
+    columns = list(table.columns)
+    lines = ["| the reconstruction, 1,000 seeds | " + " | ".join(columns[1:]) + " |",
+             "|---" * len(columns) + "|"]
+    for row in table.itertuples(index=False):
+        cells = ["" if pd.isna(v) else str(v) for v in row]
+        lines.append(f"| {names.get(cells[0], cells[0])} | " + " | ".join(cells[1:]) + " |")
+    return "\n".join(lines)
+
+
+def claims_summary() -> str:
+    ledger = _read("claims.csv")
+    counts = ledger.groupby(["scope", "verdict"]).size().unstack(fill_value=0)
+    verdicts = [v for v in ("agrees", "differs", "depends on an open reading", "not testable here")
+                if v in counts.columns]
+    lines = ["| claims of the paper | " + " | ".join(verdicts) + " | all |", "|---" * (len(verdicts) + 2) + "|"]
+    for scope, row in counts.iterrows():
+        lines.append(f"| {scope} | " + " | ".join(str(int(row[v])) for v in verdicts)
+                     + f" | {int(row.sum())} |")
+    total = counts.sum()
+    lines.append("| **all** | " + " | ".join(f"**{int(total[v])}**" for v in verdicts)
+                 + f" | **{int(total.sum())}** |")
+    return "\n".join(lines)
+
+
+def claims_table() -> str:
+    ledger = _read("claims.csv")
+    lines = ["<details><summary>Every claim, with its verdict (data/claims.csv)</summary>", "",
+             "| # | section | the paper says | our numbers | verdict | shown in |", "|---|---|---|---|---|---|"]
+    for i, row in enumerate(ledger.itertuples(index=False), start=1):
+        quote = str(row.quote).replace("|", "\\|").replace("\n", " ")
+        ours = "" if pd.isna(row.ours) else str(row.ours).replace("|", "\\|").replace("\n", " ")
+        shown = "" if pd.isna(row.notebook) or not row.notebook else f"[{row.notebook}](notebooks/{row.notebook}.ipynb)"
+        lines.append(f"| {i} | {row.section} | “{quote}” | {ours} | {row.verdict} | {shown} |")
+    lines += ["", "</details>"]
+    return "\n".join(lines)
+
+
+def studies() -> str:
+    rows = ["| study (spec in data/sweeps/) | runs | committed table | make target |", "|---|---|---|---|"]
+    for sidecar in sorted(SWEEPS_DIR.glob("*.json")):
+        meta = json.loads(sidecar.read_text())
+        table = sidecar.with_suffix(".parquet")
+        if not table.exists():
+            continue
+        size = table.stat().st_size / 2**20
+        name = meta["parameters"]["spec"]
+        rows.append(f"| [{name}](data/sweeps/{meta['parameters']['spec_file']}) | "
+                    f"{meta['parameters']['runs']:,} | data/sweeps/{table.name} ({size:.1f} MB) | "
+                    f"`make study-{name.replace('_', '-')}` |")
+    return "\n".join(rows)
+
+
+def speed() -> str:
+    table = _read("benchmark.csv")
+    lines = ["| what | figure |", "|---|---|"]
+    for row in table.itertuples(index=False):
+        lines.append(f"| {row.what} | {row.figure} |")
+    return "\n".join(lines)
+
+
+BLOCKS = {
+    "headline": headline,
+    "claims_summary": claims_summary,
+    "claims_table": claims_table,
+    "studies": studies,
+    "speed": speed,
+}
+for _name in ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
+              "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path", "readings",
+              "map_ensemble", "inference", "statistics", "stochastic", "gymnasium_envs", "claims"):
+    BLOCKS[f"verdict_{_name}"] = verdict_block(_name, 0)
+
+
+def update(text: str) -> tuple[str, list[str]]:
+    """The README text with every block rendered; and the names of the blocks that changed."""
+    changed = []
+
+    def render(match):
+        name = match.group("name")
+        if name not in BLOCKS:
+            raise ReadmeError(f"README.md: unknown block {name!r} (known: {', '.join(BLOCKS)})")
+        body = BLOCKS[name]().rstrip() + "\n"
+        if body != match.group("body"):
+            changed.append(name)
+        return match.group(1) + body + match.group(4)
+
+    return BLOCK.sub(render, text), changed
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m aql.notebook.readme", description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 if a block is out of date")
+    args = parser.parse_args(argv)
+    try:
+        text, changed = update(README.read_text(encoding="utf-8"))
+    except ReadmeError as error:
+        print(f"readme: {error}", file=sys.stderr)
+        return 2
+    if args.check:
+        if changed:
+            print(f"readme: out of date: {', '.join(changed)} (run python -m aql.notebook.readme)",
+                  file=sys.stderr)
+            return 1
+        return 0
+    README.write_text(text, encoding="utf-8")
+    print(f"readme: {len(changed)} block(s) rewritten" + (f": {', '.join(changed)}" if changed else ""),
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
