@@ -121,9 +121,10 @@ CLAIMS: tuple[Claim, ...] = (
     _c("aql-extends-ql", "Abstract",
        "It extends Q-learning, a well-known scheme in reinforcement learning.",
        "qualitative", "property", (9, 18),
-       "seed-by-seed identity of the accelerated algorithm's records with Q-learning's on a map "
-       "with no fail cell (same streams), which holds only if no step threshold counts as a failure",
-       "readings"),
+       "seed-by-seed identity of the accelerated algorithm's records with Q-learning's on the "
+       "reconstruction without its fail cells (same streams), under #9's default and under its "
+       "alternative (a too-long episode counted as a failure)",
+       "claims"),
     _c("aql-separate-fail-value", "Abstract",
        "Unlike this conventional Q-learning, the proposed algorithm keeps track of the past failure "
        "experiences as a separate fail state-action value, QF .",
@@ -210,32 +211,35 @@ CLAIMS: tuple[Claim, ...] = (
        "Note that the proposed algorithm is only applicable for environment having fail state and "
        "action space.",
        "qualitative", "property", (3, 9),
-       "accelerated against Q-learning on FrozenLake (holes) and CliffWalking (the cliff), and on a "
-       "map without fail cells, where the two give identical records",
-       "gymnasium_envs"),
+       "seed-by-seed identity of both algorithms' records on the reconstruction without its "
+       "fail cells: without fail states the accelerated algorithm does nothing of its own",
+       "claims"),
     _c("aql-same-without-fails", "I",
        "If the notion of fail states does not exist, the proposed algorithm would be the same as "
        "conventional Q-learning.",
        "qualitative", "property", (9, 18),
-       "seed-by-seed identity of both algorithms' records on a map with no fail cell, under #9's "
-       "default and under its alternative (a too-long episode counted as a failure), where it breaks",
-       "readings"),
+       "seed-by-seed identity of both algorithms' records on the reconstruction without its "
+       "fail cells, under #9's default and under its alternative (a too-long episode counted "
+       "as a failure), where it breaks",
+       "claims"),
     _c("fail-value-past-and-future", "I",
        "Separating fail state-action value can be considered as negative feedback, which provides "
        "information to decide whether the past action was bad and to predict future actions. Thus, "
        "keeping track of failure experiences is about both the past and future intentions for "
        "selecting action.",
        "qualitative", "property", (5, 6, 7, 8),
-       "pF > 0 exactly on the pairs of the last l + 1 moves of fail episodes (the past), and the "
-       "share of later moves into a fail state whose pair already held pF > 0 (the future)",
-       "fig2_traces"),
+       "pF > 0 exactly on the pairs of the last l + 1 moves of fail episodes (the past, the "
+       "Tables I-II notebook's check), and the share of later moves into a fail state whose "
+       "pair already held pF > 0 (the future)",
+       "claims"),
     _c("more-exploratory-intro", "I",
        "If fail states can be predicted few steps before, agent can have more exploratory behavior "
        "in state and action space compared to conventional Q-learning.",
        "qualitative", "property", _r(AQL_RUN, QL_RUN),
-       "distinct state-action pairs visited by episode 100, 200 and 500 and the entropy of state "
-       "visits, accelerated against Q-learning, median and bootstrap CI over seeds",
-       "statistics"),
+       "distinct state-action pairs and states taken in 500 episodes (and by episodes 100 and "
+       "200), accelerated against Q-learning, median over seeds, on the reconstruction and one "
+       "generated map per family, under the default readings and #4's alternative",
+       "claims"),
     _c("action-uses-success-and-fail", "I",
        "Note that selected action in the proposed algorithm is based on considering both success "
        "and fail experiences.",
@@ -281,9 +285,9 @@ CLAIMS: tuple[Claim, ...] = (
        "improve convergence speed and to have more exploratory state and action space than that of "
        "conventional Q-learning.",
        "qualitative", "property", _r(BOTH_RUNS, CONVERGENCE),
-       "as more-exploratory-intro (distinct pairs visited, visit entropy) and aql-faster-iv-b "
+       "as more-exploratory-intro (distinct pairs and states taken) and aql-faster-iv-b "
        "(convergence episode)",
-       "statistics"),
+       "claims"),
     # --- Table I ---------------------------------------------------------------------------
     _c("episode-until-goal", "Table I",
        "Until s is a goal state",
@@ -296,24 +300,24 @@ CLAIMS: tuple[Claim, ...] = (
        "Q-learning, one of the well-known schemes in the reinforcement learning [2], is easy to "
        "implement and is not affected by a learning policy.",
        "qualitative", "background", (16, 18),
-       "Q-learning's QN on its final greedy path at episode 500 under the temperature schedules of "
-       "#18: the same fixed point 100 * 0.9^(k-1)",
-       "readings"),
+       "whether Q-learning's QN along its final greedy path sits at its fixed point 100 * "
+       "0.9^k under eq. (6)'s schedule and under constant tau 1 and 200 (#18 alternatives)",
+       "claims"),
     _c("ql-greedy-at-convergence", "II",
        "As the state-action value, Q, converges to the optimal value, the agent selects only action "
        "with the maximum Q value in a given state.",
        "qualitative", "background", (1, 10, 18),
-       "Boltzmann probability of the best action along the converged path at tau = 1: the Q gap "
-       "19 * 0.9^(d-1) falls below 1 beyond about 28 moves from a goal, where the choice is far "
-       "from 'only' the maximum",
-       "fig6_optimal_path"),
+       "Boltzmann probability of the greedy action at tau = 1 at each state of Q-learning's "
+       "final greedy path after 500 episodes (from its QN table): the share of states where it "
+       "is at least 0.99",
+       "claims"),
     _c("ql-model-free", "II",
        "In Q-learning, agent has the ability to learn state-action value using selected actions in "
        "the state without the model of environment.",
        "qualitative", "background", (),
-       "by construction: update (1) reads only (s, a, r, s') and the Q table, never the transition "
-       "table",
-       "table1_2_algorithms"),
+       "by construction: eq. (1)'s functions read only the reward, the next state's values and "
+       "the Q value, never the transition table (their arguments)",
+       "claims"),
     _c("gamma-horizon", "II",
        "As \u03b3 gets closer to 0, the agent will tend to consider only immediate reward, whereas "
        "the agent will consider future reward with greater weight as \u03b3 becomes closer to 1.",
@@ -325,9 +329,9 @@ CLAIMS: tuple[Claim, ...] = (
        "Since excessive exploratory action selections prevent the progress of Q-learning, the "
        "trade-off between exploration and exploitation is needed.",
        "qualitative", "background", (14, 18),
-       "Q-learning's convergence episode under a constant high tau against the decreasing "
-       "schedule (6) (#18 alternatives)",
-       "readings"),
+       "Q-learning's convergence episode under constant tau 200 (exploration throughout) and "
+       "constant tau 1 against the decreasing schedule (6) (#18 alternatives)",
+       "claims"),
     _c("epsilon-greedy-decay", "II",
        "For instance, in the \u03b5-greedy method, the \u03b5 value is decreased as the number of "
        "episode increases to be exploration in the beginning and exploitation as the learning "
@@ -337,9 +341,9 @@ CLAIMS: tuple[Claim, ...] = (
     _c("episode-ends-at-goal-reset", "II",
        "Note that each episode ends at a goal state, followed by a reset to a starting state.",
        "qualitative", "setup", (3,),
-       "outcome and first state of every training episode in the records: each starts at S and "
-       "ends at a goal or, under #3's default, at a fail state",
-       "fig2_traces"),
+       "convergence episodes of both algorithms when a fail state ends the episode (#3 "
+       "default) and when only a goal does; every episode starts at S (#25)",
+       "readings"),
     _c("ql-off-policy", "II",
        "Unlike temporal-difference learning, actor-critic learning, and SARSA, Q-learning is "
        "off-policy learning.",
@@ -350,23 +354,25 @@ CLAIMS: tuple[Claim, ...] = (
        "In other words, the state-action value function of a selected action made by the agent is "
        "learned irrespective of the policy due to the presence of max operator in (1).",
        "qualitative", "background", (16, 18),
-       "Q-learning's QN on frequently visited pairs at episode 500 under the #18 temperature "
-       "alternatives: the same values",
-       "readings"),
+       "whether Q-learning's QN along its final greedy path sits at its fixed point under eq. "
+       "(6)'s schedule and under constant tau 1 and 200 (#18 alternatives): the same values",
+       "claims"),
     _c("ql-insensitive-to-exploration", "II",
        "Thus, Q-learning is insensitive to the policy of exploration.",
        "qualitative", "background", (18,),
-       "Q-learning's final greedy length and QN on its final path under the #18 alternatives; its "
-       "convergence episode shows what the policy does change (speed)",
-       "readings"),
+       "Q-learning's final greedy length and QN on its final path under eq. (6)'s schedule and "
+       "constant tau 1 and 200 (#18 alternatives); its convergence episode shows what the "
+       "policy does change (speed)",
+       "claims"),
     _c("ql-convergence-not-affected-by-exploration", "II",
        "Even though the trade-off between exploration and exploitation is needed in the Q-learning "
        "similarly as in other reinforcement learning algorithms, the convergence of Q value is not "
        "affected by the policy of exploration.",
        "qualitative", "background", (18,),
-       "final values and settle episodes of the tracked Q-learning pairs under the #18 "
-       "alternatives: the values agree, the settle episodes need not",
-       "readings"),
+       "whether Q-learning's QN along its final path sits at its fixed point under eq. (6)'s "
+       "schedule and constant tau 1 and 200: the values agree, the convergence episodes need "
+       "not",
+       "claims"),
     _c("ql-converges-with-visits-ii", "II",
        "Consequently, Q value of the state-action pairs will converge to the optimal value if the "
        "state and action pairs are visited many times by the agent.",
@@ -401,9 +407,9 @@ CLAIMS: tuple[Claim, ...] = (
        "going into the fail state and will have a greater chance of entering into a goal state in "
        "the next episode.",
        "qualitative", "property", _r(AQL_RUN, QL_RUN),
-       "probability that training episode k + 1 reaches a goal given that episode k failed, "
-       "accelerated against Q-learning, by phase of training, over seeds",
-       "statistics"),
+       "share of training episodes after a failed one that reach a goal, accelerated against "
+       "Q-learning, pooled over seeds, per map and reading",
+       "claims"),
     _c("qn-updated-by-eq1", "III-A",
        "Normal Q value, QN , is defined as state-action value of the conventional Q-learning where "
        "QN is updated by using (1).",
@@ -430,9 +436,9 @@ CLAIMS: tuple[Claim, ...] = (
        "of learning, \u03c4 in (2) and (3) should start at high value in the early stage, and "
        "decrease to reduce the characteristic of exploration as the number of episode increases.",
        "qualitative", "property", (5, 14, 18),
-       "convergence episodes of both algorithms under constant tau (1, 10, 200) against the "
-       "decreasing schedule (6)",
-       ""),
+       "convergence episodes of both algorithms under constant tau 1 and 200 against the "
+       "decreasing schedule (6), on the reconstruction",
+       "claims"),
     _c("ql-needs-much-experience", "III-A",
        "In Q-learning, the agent requires a lot of experience through exploration of the "
        "state-action space in order to find the optimal action selection.",
@@ -444,9 +450,9 @@ CLAIMS: tuple[Claim, ...] = (
        "proposed algorithm and it has a greater chance of avoiding a fail state as the learning "
        "progresses.",
        "qualitative", "property", _r(AQL_RUN, QL_RUN),
-       "share of training episodes ending in a fail state per block of 50 episodes, accelerated "
-       "against Q-learning, over seeds",
-       "statistics"),
+       "share of training episodes after episode 200 ending in a fail state, accelerated "
+       "against Q-learning, pooled over seeds, per map and reading",
+       "claims"),
     _c("aql-q-convergence-improved", "III-A",
        "In other words, the convergence of Q value is improved by using the failure experience of "
        "agent",
@@ -457,9 +463,9 @@ CLAIMS: tuple[Claim, ...] = (
     _c("more-exploratory-meaningful", "III-A",
        "the agent has more experience of the meaningful state-action space",
        "qualitative", "property", _r(AQL_RUN, QL_RUN),
-       "visits to pairs that are not moves into fail states, and to pairs on safe paths to a goal, "
-       "per episode, accelerated against Q-learning, over seeds",
-       "statistics"),
+       "distinct state-action pairs taken in training that do not enter a fail state, "
+       "accelerated against Q-learning, median over seeds, per map and reading",
+       "claims"),
     _c("qf-temporary-other-schemes", "III-A",
        "Note that the other schemes such as eligibility traces and function approximation method "
        "for generalizing the state and action space can be used in the proposed algorithm because "
@@ -473,18 +479,20 @@ CLAIMS: tuple[Claim, ...] = (
        "fail state is varied. In other words, the state-action length, l, depends on the "
        "environment",
        "qualitative", "property", (1, 3),
-       "distribution of m, and of l by eq. (4), over the fail episodes of real runs on maps of "
-       "different sizes and fail-cell densities",
-       "map_ensemble"),
+       "distribution of m (the pairs of a fail episode), and the share of fail episodes with l "
+       "= 2c by eq. (4), over the accelerated algorithm's fail episodes on the reconstruction "
+       "and one generated map per family",
+       "claims"),
     _c("c-larger-for-large-state-space", "III-B",
        "As mentioned above, constant c controls the length of past state-action pairs to assign "
        "failure probability. If the state space is large, a value of c should be adjusted to high "
        "in order to" + QUOTE_JOINER + "set more failure probabilities for the past state-action "
        "pairs.",
        "qualitative", "property", (1, 8),
-       "the c (1 to 8) giving the earliest median convergence episode, against the size of "
-       "generated maps",
-       "map_ensemble"),
+       "the c (1 to 8) giving the earliest median convergence episode against the size of the "
+       "map: would need runs over c on maps of several sizes; every study here uses c = 3 on "
+       "20 x 20 maps",
+       ""),
     _c("trace-length-max-2c", "III-B",
        "In (4), the maximum number of l is 2c.",
        "quantitative", "property", (),
@@ -522,9 +530,10 @@ CLAIMS: tuple[Claim, ...] = (
        "Note that if a failure probability of action is pmax , the action almost surely leads the "
        "agent to the fail state.",
        "qualitative", "property", (6, 7),
-       "share of pairs holding pF = pmax whose move enters a fail state (1 in the deterministic "
-       "world), and with a slip probability the share of their moves that end in one",
-       "stochastic"),
+       "which pair eq. (5) gives pmax (only the move into the fail state, i = m) and whether "
+       "that move enters the fail state every time (one outcome per action in the "
+       "deterministic world)",
+       "table1_2_algorithms"),
     _c("fig2-trace-pattern", "III-B",
        "Fig. 2 shows an example of the state-action traces leading the agent to a goal state "
        "((n\u22122)th and (n+1)th episodes) and a fail state ((n \u2212 3)th, (n \u2212 1)th, and nth "
@@ -554,9 +563,9 @@ CLAIMS: tuple[Claim, ...] = (
        "improves the convergence speed and has more exploratory state and action space than that "
        "of the conventional Q-learning.",
        "qualitative", "property", _r(BOTH_RUNS, CONVERGENCE),
-       "as more-exploratory-intro (distinct pairs visited, visit entropy) and aql-faster-iv-b "
+       "as more-exploratory-intro (distinct pairs and states taken) and aql-faster-iv-b "
        "(convergence episode)",
-       "statistics"),
+       "claims"),
     # --- IV. Experiments ------------------------------------------------------------------
     _c("setup-20x20-boltzmann-baseline", "IV",
        "The proposed accelerated Q-learning having fail states was tested on the 20 x 20 grid world "
@@ -576,47 +585,47 @@ CLAIMS: tuple[Claim, ...] = (
     _c("map-index-labels", "IV-A",
        "Numbers on the bottom and the righthand side represent the index of state.",
        "qualitative", "setup", (1, 2),
-       "which numberings (#2) put 394 next to a goal, with both its East and West moves, and keep "
-       "191 and 67 ordinary cells, on maps meeting the text's constraints",
-       "inference"),
+       "the numbering (#2) is fixed by the map format; on the reconstruction it puts 394 next "
+       "to a goal and keeps 191 and 67 ordinary, but the map was drawn to fit it, so nothing "
+       "tests the lost figure's labels",
+       "fig3_map"),
     _c("four-actions", "IV-A",
        "For most states, there are four possible actions for the agent to move (action 1: "
        "Move-To-East, action 2: Move-To-West, action 3: Move-To-South, action 4: Move-To-North).",
        "quantitative", "setup", (),
        "valid actions per cell in the transition table: 4 at the 324 interior cells, actions 1-4 "
        "moving East, West, South, North",
-       "fig3_map"),
+       "claims"),
     _c("deterministic-world", "IV-A",
        "Since the environment of grid world used in simulation is a deterministic one, state "
        "transition does not have a probabilistic characteristic.",
        "qualitative", "setup", (),
        "one successor per (s, a) in the transition table (slip probability 0)",
-       "fig3_map"),
+       "claims"),
     _c("edge-states-2-or-3-actions", "IV-A",
        "In order to consider the situation of encountering a wall, the agent has no possibility of "
        "moving all the way in the given direction. Thus, there are 2 or 3 possible actions out of 4 "
        "actions for the edge states.",
        "quantitative", "setup", (),
        "valid actions per edge cell: 2 at the 4 corners, 3 at the other 72 edge cells",
-       "fig3_map"),
+       "claims"),
     _c("params-c-pmin-pmax", "IV-A",
        "c = 3, pmin = 0.1, and pmax = 0.9 were used in the simulation.",
        "quantitative", "setup", (),
-       "aql.Config defaults c = 3, p_min = 0.1, p_max = 0.9; eq. (5)'s ramp at l = 6 from 0.10 to "
-       "0.90",
-       "table1_2_algorithms"),
+       "aql.Config defaults c = 3, p_min = 0.1, p_max = 0.9",
+       "claims"),
     _c("four-goals-reward-100", "IV-A",
        "When the agent enters into one of four goal states, it receives 100 as a reward.",
        "quantitative", "setup", (1,),
        "4 G cells on the map; reward +100 on entering one, which ends the episode",
-       "fig3_map"),
+       "claims"),
     _c("fail-reward-minus-100", "IV-A",
        "When the agent reaches the fail state, it receives -100 as a punishment. Otherwise, no "
        "reward is provided to the agent.",
        "quantitative", "setup", (4,),
        "reward -100 on entering an F cell, 0 on every other move; whether the accelerated agent's "
        "QN ever learns the -100 is #4",
-       "fig3_map"),
+       "claims"),
     _c("fig3-caption-20x20", "Fig. 3 caption",
        "20 \u00d7 20 grid world having fail states",
        "quantitative", "setup", (1,),
@@ -626,15 +635,15 @@ CLAIMS: tuple[Claim, ...] = (
     _c("qt-converges-in-500-episodes", "IV-B",
        "500 episodes were executed to converge state-action value, QT , to the optimal.",
        "quantitative", "result", _r(BOTH_RUNS, 17),
-       "share of seeds whose QN along the final greedy path is within 1% of 100 * 0.9^(k-1) at "
-       "episode 500, and the gap QT - QN = tau_min ln(1 - pF) >= -2.3 left on blamed pairs",
-       "fig5_q_values"),
+       "share of runs, per reading and algorithm, whose final greedy path after 500 episodes "
+       "is the map's shortest (the values along it then at their optimum)",
+       "readings"),
     _c("alpha-gamma-0-9", "IV-B",
        "Considering that grid world is a deterministic environment, both learning rate, \u03b1, and "
        "discount rate, \u03b3 were set to 0.9.",
        "quantitative", "setup", (),
        "aql.Config defaults alpha = gamma = 0.9",
-       "table1_2_algorithms"),
+       "claims"),
     _c("high-alpha-oscillates-nondeterministic", "IV-B",
        "Note that high value of \u03b1 might cause an oscillatory behavior for finding the optimal Q "
        "values in nondeterministic environment.",
@@ -647,13 +656,13 @@ CLAIMS: tuple[Claim, ...] = (
        "quantitative", "setup", (14, 18),
        "tau of each episode in the records: 199 in episode 1 under #14's default (k = 1), 200 with "
        "k = 0",
-       "table1_2_algorithms"),
+       "claims"),
     _c("tau-min-1", "IV-B",
        "The value of \u03c4 decreases as the number of episode increases, and the minimum value of "
        "\u03c4 was set to 1.",
        "quantitative", "setup", (14,),
        "tau in the records reaches 1 at episode 199 (k = 1 first) or 200 (k = 0) and stays there",
-       "table1_2_algorithms"),
+       "claims"),
     _c("fig4-axes-and-lines", "IV-B",
        "Fig. 4 shows the number of actions before reaching the goal states where x-axis represents "
        "the number of episodes. Straight line represents the result of conventional Q-learning where "
@@ -665,17 +674,17 @@ CLAIMS: tuple[Claim, ...] = (
        "After each episode, the randomness in Boltzmann action selection was removed and counted "
        "the number of actions before the goal state.",
        "qualitative", "setup", (10,),
-       "greedy length after every episode with the greedy run over QT or QN and lowest or random "
-       "ties (#10), and the convergence episodes under each",
-       "fig4_learning_curve"),
+       "convergence episodes of the accelerated algorithm with the greedy run over QT "
+       "(default) and over QN (#10)",
+       "readings"),
     _c("greedy-cap-1000", "IV-B",
        "In the early phase, agent could enter into the fail state. Thus, if the number of counted "
        "actions was greater than 1,000, this greedy action selection stopped and continued to the "
        "next episode.",
        "quantitative", "setup", (10, 11),
-       "share of greedy runs recorded at the 1,000 cap by episode, and among them those that "
-       "entered a fail state and those that looped (#11)",
-       "fig4_learning_curve"),
+       "aql.Config greedy_cap = 1,000; a greedy run that enters a fail state or loops is "
+       "recorded at it too (#11)",
+       "claims"),
     _c("aql-faster-iv-b", "IV-B",
        "As shown in Fig. 4, the convergence of proposed algorithm is faster than that of Q-learning.",
        "qualitative", "result", _r(BOTH_RUNS, CONVERGENCE),
@@ -729,30 +738,31 @@ CLAIMS: tuple[Claim, ...] = (
     _c("qf-predicts-fail-few-steps", "IV-B",
        "QF predicts the fail state in a few steps before",
        "qualitative", "property", (5, 6, 7, 8),
-       "over fail episodes, how many steps before entering the fail state the agent first chose a "
-       "pair already holding pF > 0, and the share of blamed pairs within 2c moves of a fail cell",
-       "fig2_traces"),
+       "share of the accelerated agent's moves into a fail state whose pair was already blamed "
+       "(pF > 0) when taken, beside Q-learning's moves with QN already < 0, and how the "
+       "failure rate falls episode by episode, per map and reading",
+       "claims"),
     _c("more-exploratory-iv-b", "IV-B",
        "This allows the agent to have more exploratory state and action space compared to the "
        "conventional Q-learning.",
        "qualitative", "result", _r(AQL_RUN, QL_RUN),
-       "as more-exploratory-intro: distinct state-action pairs visited by episode 100, 200, 500 and "
-       "visit entropy, accelerated against Q-learning",
-       "statistics"),
+       "as more-exploratory-intro: distinct state-action pairs and states taken, accelerated "
+       "against Q-learning",
+       "claims"),
     _c("qf-not-updated-every-step", "IV-B",
        "Since QF does not update in every step",
        "qualitative", "property", (3, 5),
-       "share of training steps at which some QF changes: only fail steps if QF is frozen (#5 "
-       "alternative); under #5's default QF follows tau, so every blamed pair's QF changes with "
-       "each new tau",
-       ""),
+       "share of training steps at which a blame writes QF (the fail branch), and, under #5's "
+       "default, the once-per-episode refresh of every blamed pair's QF while tau falls",
+       "claims"),
     _c("aql-cost-almost-same", "IV-B",
        "the computational cost of proposed algorithm is almost the same as the conventional "
        "approach except when the agent reaches fail states",
        "qualitative", "property", (5,),
-       "training steps per second of the two compiled loops (benchmarks/speed.py) and the time of "
-       "a fail step against an ordinary one",
-       ""),
+       "time per training step of both compiled loops and the time of a blame "
+       "(data/benchmark.csv, make benchmark), and the QF entries a blame writes per training "
+       "step (l + 1 <= 2c + 1 per failure)",
+       "claims"),
     _c("additional-costs-qf-and-2c", "IV-B",
        "Additional costs are only a separate fail state-action value, QF , and the memory size of "
        "2c, which stores the past failure state-action trace.",
@@ -798,23 +808,24 @@ CLAIMS: tuple[Claim, ...] = (
        "In other words, Q-learning always fell into one of fail states in the early stage of "
        "episode.",
        "qualitative", "result", QL_RUN,
-       "share of Q-learning training episodes ending in a fail state among the first 50, 100 and "
-       "200 episodes, over seeds ('always': 100%)",
-       "statistics"),
+       "share of Q-learning's training episodes 1-20 ending in a fail state, and the seeds "
+       "with no goal before episode 21, per map",
+       "claims"),
     _c("exploitation-after-200", "IV-B",
        "After 200th episode, the agent selected its behavior in the focus of exploitation because "
        "\u03c4max was set to 200.",
        "quantitative", "result", (1, 14, 18),
-       "tau from episode 200 on (1), and the Boltzmann probability of the greedy action along the "
-       "converged path at tau = 1: near 1 close to a goal, far from it where Q gaps fall below 1",
-       "fig6_optimal_path"),
+       "tau from episode 199 on (1); the share of training episodes failing before and after "
+       "episode 200; the Boltzmann probability of the greedy action at tau = 1 along each "
+       "final greedy path (from the QN and QF tables)",
+       "claims"),
     _c("more-exploratory-fig5", "IV-B",
        "By employing the failure experience as separate state-action pair, the agent had more "
        "exploratory state and action space",
        "qualitative", "result", _r(AQL_RUN, QL_RUN),
-       "as more-exploratory-intro: distinct state-action pairs visited and visit entropy, "
-       "accelerated against Q-learning",
-       "statistics"),
+       "as more-exploratory-intro: distinct state-action pairs and states taken, accelerated "
+       "against Q-learning",
+       "claims"),
     _c("aql-faster-optimal-path-fig5", "IV-B",
        "and enhanced the convergence speed to find out the optimal path while maximizing its reward "
        "value",

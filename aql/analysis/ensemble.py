@@ -76,40 +76,51 @@ def figure_alt(per_map: pd.DataFrame, by_family: pd.DataFrame, reading: str) -> 
             f"maps where the accelerated algorithm converges first: {shares}.")
 
 
-def verdict(per_map, by_reading, by_family, associations, features, reading, reconstruction, paper) -> str:
-    """The map-ensemble notebook's verdict, from its numbers."""
-    n_maps = per_map["map"].nunique()
-    lines = []
-    r = by_reading.set_index("reading")
-    parts = [f"{name}: {row.aql} of {row.cells} ({row.share_aql_first:.0%}; Q-learning first on "
-             f"{row.ql}, neither converging on {row['neither']})" for name, row in r.iterrows()]
-    lines.append(f"**On {n_maps} maps drawn from the text**, the accelerated algorithm converges "
-                 "before Q-learning (medians over 50 seeds, never counting as later than any) on: "
-                 + "; ".join(parts) + ".")
+def verdict(per_map, by_reading, by_family, associations, features, reading, reconstruction, paper):
+    """The map-ensemble notebook's verdict, from its numbers (a Verdict: text and facts)."""
+    from .verdicts import Facts, Verdict
+
+    f = Facts()
+    n_maps = f.add("maps", per_map["map"].nunique(), "generated maps")
+    parts = []
+    for k, (name, row) in enumerate(by_reading.set_index("reading").iterrows()):
+        a = f.add(f"aql_first_{k}", int(row.aql), f"maps where the accelerated algorithm converges first: {name}")
+        c = f.add(f"cells_{k}", int(row.cells), f"maps: {name}")
+        sh = f.add(f"share_{k}", f"{row.share_aql_first:.0%}", f"their share: {name}")
+        q = f.add(f"ql_first_{k}", int(row.ql), f"maps where Q-learning converges first: {name}")
+        nn = f.add(f"neither_{k}", int(row["neither"]), f"maps where neither converges: {name}")
+        parts.append(f"{name}: {a} of {c} ({sh}; Q-learning first on {q}, neither converging on {nn})")
+    lines = [f"**On {n_maps} maps drawn from the text**, the accelerated algorithm converges before "
+             "Q-learning (medians over 50 seeds, a run that never converges counting as later than any) "
+             "on: " + "; ".join(parts) + "."]
     focus = per_map[per_map["reading"] == reading]
-    ql_conv = focus["ql_median"].dropna()
-    aql_conv = focus["convergence_median"].dropna()
+    ql_conv, aql_conv = focus["ql_median"].dropna(), focus["convergence_median"].dropna()
     lines.append(
-        f"Under '{reading}', Q-learning's median converges on {len(ql_conv)} maps (median over those "
-        f"maps {ql_conv.median():.0f}; the paper's {paper['ql']['convergence_episode']}), the "
-        f"accelerated algorithm's on {len(aql_conv)} (median {_fmt(aql_conv.median() if len(aql_conv) else float('nan'))}; "
-        f"the paper's {paper['aql']['convergence_episode']}). The reconstruction: Q-learning "
-        f"{_fmt(reconstruction.get('ql') if reconstruction.get('ql', 520) < 520 else float('nan'))}, "
-        f"accelerated {_fmt(reconstruction.get('aql') if reconstruction.get('aql', 520) < 520 else float('nan'))}.")
+        f"Under '{reading}', Q-learning's median converges on {f.add('ql_maps_converging', len(ql_conv), 'maps where Q-learning median converges')} "
+        f"maps (median over those maps {f.add('ql_median_over_maps', _fmt(ql_conv.median()), 'median over maps of Q-learning median')}; "
+        f"the paper's {paper['ql']['convergence_episode']}), the accelerated algorithm's on "
+        f"{f.add('aql_maps_converging', len(aql_conv), 'maps where the accelerated median converges')} "
+        f"(median {f.add('aql_median_over_maps', _fmt(aql_conv.median() if len(aql_conv) else float('nan')), 'median over maps of the accelerated median')}; "
+        f"the paper's {paper['aql']['convergence_episode']}). On the reconstruction: Q-learning "
+        f"{f.add('reconstruction_ql', _fmt(reconstruction['ql'] if reconstruction['ql'] < 520 else float('nan')), 'Q-learning median on the reconstruction')}, "
+        f"accelerated {f.add('reconstruction_aql', _fmt(reconstruction['aql'] if reconstruction['aql'] < 520 else float('nan')), 'accelerated median on the reconstruction')}.")
     close = focus[((focus["convergence_median"] - paper["aql"]["convergence_episode"]).abs() <= 30)
                   & ((focus["ql_median"] - paper["ql"]["convergence_episode"]).abs() <= 30)]
     lines.append(f"Maps whose two medians both lie within 30 episodes of the paper's "
                  f"({paper['ql']['convergence_episode']}, {paper['aql']['convergence_episode']}): "
-                 f"{len(close)}.")
+                 f"{f.add('paper_like_maps', len(close), 'maps with both medians within 30 episodes of the paper')}.")
     fam = by_family[by_family["reading"] == reading].set_index("family")["share_aql_first"]
-    lines.append("By family, the share of maps won by the accelerated algorithm under "
-                 f"'{reading}': " + "; ".join(f"{f} {v:.0%}" for f, v in fam.items()) + ".")
+    lines.append(f"By family, the share of maps won by the accelerated algorithm under '{reading}': "
+                 + "; ".join(f"{name} {f.add(f'family_{name}', f'{v:.0%}', f'share of {name} maps won by the accelerated algorithm')}"
+                             for name, v in fam.items()) + ".")
     top = associations[associations["reading"] == reading].head(3)
     lines.append("The features that go most with its winning (AUC, 0.5 = no relation): " + "; ".join(
-        f"{t.feature} {t.auc:.2f} (median {t.median_where_aql_first:g} on the maps it wins, "
-        f"{t.median_elsewhere:g} elsewhere)" for t in top.itertuples()) + ".")
-    avoid = features["avoids_paper_pairs_within_35"].mean()
-    lines.append(f"{avoid:.0%} of the generated maps have a fail-free path of at most 35 actions that "
-                 "avoids the four pairs the paper says Q-learning never visited; the reconstruction "
-                 "has none.")
-    return "\n\n".join(lines)
+        f"{t.feature} {f.add(f'auc_{t.feature}', round(t.auc, 2), f'AUC of {t.feature}')} (median "
+        f"{f.add(f'where_{t.feature}', t.median_where_aql_first, f'median {t.feature} on maps it wins')} on the maps it wins, "
+        f"{f.add(f'else_{t.feature}', t.median_elsewhere, f'median {t.feature} elsewhere')} elsewhere)"
+        for t in top.itertuples()) + ".")
+    avoid = f.add("avoiding_share", f"{features['avoids_paper_pairs_within_35'].mean():.0%}",
+                  "generated maps with a fail-free path of at most 35 actions avoiding the four pairs")
+    lines.append(f"{avoid} of the generated maps have a fail-free path of at most 35 actions that avoids "
+                 "the four pairs the paper says Q-learning never visited; the reconstruction has none.")
+    return Verdict("\n\n".join(lines), f.table())

@@ -288,50 +288,72 @@ def consistent_readings(folder) -> list[tuple[str, str, dict]]:
 
 
 def verdict(summary: pd.DataFrame, marginals: pd.DataFrame, prediction: dict, saved: pd.DataFrame,
-            stage_one: pd.DataFrame, obs: Observations, paper: dict) -> str:
-    """The inference notebook's verdict, from its numbers."""
+            stage_one: pd.DataFrame, obs: Observations, paper: dict):
+    """The inference notebook's verdict, from its numbers (a Verdict: text and facts)."""
+    from .verdicts import Facts, Verdict
+
+    f = Facts()
     value = dict(zip(summary["quantity"], summary["value"]))
-    lines = []
-    lines.append(
-        f"**Stage one.** Of {value['stage one: (map, Q-learning reading) cells']:.0f} (map, Q-learning "
-        f"reading) cells, {value['stage one: cells where some Q-learning run matches every Q-learning observation']:.0f} "
+
+    def quantity(key, name, fmt="{:.0f}"):
+        return f.add(key, fmt.format(value[name]), name)
+
+    lines = [
+        f"**Stage one.** Of {quantity('stage_one_cells', 'stage one: (map, Q-learning reading) cells')} "
+        f"(map, Q-learning reading) cells, "
+        f"{quantity('stage_one_matching', 'stage one: cells where some Q-learning run matches every Q-learning observation')} "
         f"have a Q-learning run matching all of the paper's Q-learning observations, on "
-        f"{value['stage one: maps with such a cell']:.0f} maps; on the reconstruction, none under any "
-        f"reading (its largest Q-learning likelihood: {value['the reconstruction: largest Q-learning likelihood over its readings']:.2f}).")
+        f"{quantity('stage_one_maps', 'stage one: maps with such a cell')} maps; on the reconstruction, its "
+        f"largest Q-learning likelihood over its readings is "
+        f"{quantity('reconstruction_l_ql', 'the reconstruction: largest Q-learning likelihood over its readings', '{:.2f}')}."]
+    hardest = [c for c in summary["quantity"] if c.startswith("stage two: share of runs matching ql_")]
+    shares = {c.removeprefix("stage two: share of runs matching ql_").removesuffix(" (mean over cells)"): value[c]
+              for c in hardest}
+    if shares:
+        name = min(shares, key=shares.get)
+        lines.append(f"The hardest of Q-learning's observations is '{f.add('hardest_ql', name, 'the Q-learning observation matched least often')}': "
+                     f"{f.add('hardest_ql_share', f'{shares[name]:.1%}', 'share of Q-learning runs matching it, mean over the cells')} "
+                     "of Q-learning's runs match it.")
     support = value["stage two: cells where both do (the posterior's support)"]
     lines.append(
-        f"**Everything at once.** Of {value['stage two: (map, reading) cells']:.0f} cells crossing "
-        f"{value['stage two: maps crossed with every reading']:.0f} maps with every reading of the "
-        f"accelerated algorithm, {value['stage two: cells where some accelerated run matches everything of the accelerated algorithm']:.0f} "
-        f"have an accelerated run matching its observations (81 within {obs.convergence_tolerance:g} "
-        f"episodes, 33 actions{', reward 971.3' if obs.use_reward else ''}), and {support:.0f} have "
-        f"both algorithms matching (largest joint likelihood {value['largest joint likelihood of a cell']:.3g}).")
+        f"**Everything at once.** Of {quantity('stage_two_cells', 'stage two: (map, reading) cells')} cells "
+        f"crossing {quantity('stage_two_maps', 'stage two: maps crossed with every reading')} maps with every "
+        f"reading of the accelerated algorithm, "
+        f"{quantity('stage_two_aql', 'stage two: cells where some accelerated run matches everything of the accelerated algorithm')} "
+        f"have an accelerated run matching its observations (81 within {obs.convergence_tolerance:g} episodes, "
+        f"33 actions{', reward 971.3' if obs.use_reward else ''}), and "
+        f"{quantity('support', 'stage two: cells where both do (the posterior' + chr(39) + 's support)')} have both "
+        f"algorithms matching (largest joint likelihood "
+        f"{quantity('largest_l', 'largest joint likelihood of a cell', '{:.3g}')}).")
     if support > 0:
         post = marginals[marginals["posterior"] > 0]
         leading = []
-        for column in [c for c in dict.fromkeys(post["column"]) if c not in ("map",)]:
+        for column in [c for c in dict.fromkeys(post["column"]) if c != "map"]:
             top = post[post["column"] == column].iloc[0]
             prior = marginals[(marginals["column"] == column) & (marginals["value"] == top["value"])]["prior"].iloc[0]
-            leading.append(f"{column} = {top['value']} ({top['posterior']:.0%}, prior {prior:.0%})")
+            leading.append(f"{column} = {top['value']} ({f.add(f'posterior_{column}', f'{top.posterior:.0%}', f'posterior mass of {column} = {top.value}')}, "
+                           f"prior {f.add(f'prior_{column}', f'{prior:.0%}', f'prior mass of {column} = {top.value}')})")
         lines.append("Where the posterior mass lies: " + "; ".join(leading) + ".")
     else:
         lines.append("No world in the prior reproduces every number the paper reports within these "
                      "tolerances: the posterior is empty, and the ranking below is by the softer score.")
     if prediction.get("mass", 0) > 0:
+        p = {k: f.add(f"predictive_{k}", v, f"predictive (from Q-learning's observations alone): {k}")
+             for k, v in prediction.items() if k not in ("mass", "episodes")}
         lines.append(
             f"**Q-learning's numbers alone predict** for the accelerated algorithm: it converges in "
-            f"{prediction['p_converges']:.0%} of the predictive weight, median episode "
-            f"{prediction['convergence_median']:.0f} (90% between {prediction['convergence_q05']:.0f} and "
-            f"{prediction['convergence_q95']:.0f}; beyond 500 means never); the paper's 81 or earlier has "
-            f"probability {prediction['p_convergence_at_most_observed']:.1%}, 81 within "
-            f"{obs.convergence_tolerance:g} episodes {prediction['p_convergence_matches']:.1%}, its 33 "
-            f"actions {prediction['p_final_matches']:.0%}, everything it reports at once "
-            f"{prediction['p_all_match']:.1%}.")
+            f"{p['p_converges']:.0%} of the predictive weight, median episode {p['convergence_median']:.0f} "
+            f"(90% between {p['convergence_q05']:.0f} and {p['convergence_q95']:.0f}; beyond 500 means never); "
+            f"the paper's 81 or earlier has probability {p['p_convergence_at_most_observed']:.1%}, 81 within "
+            f"{obs.convergence_tolerance:g} episodes {p['p_convergence_matches']:.1%}, its 33 actions "
+            f"{p['p_final_matches']:.0%}, everything it reports at once {p['p_all_match']:.1%}.")
     if len(saved):
         b = saved.iloc[0]
-        lines.append(f"The most consistent cell: {b['map']} (family {b['family']}) under {b['reading']} "
-                     f"(joint likelihood {b['l']:.3g}), saved as {b['file']}.")
-    return "\n\n".join(lines)
+        lines.append(f"The most consistent cell: {f.add('best_map', b['map'], 'the most consistent cell: its map')} "
+                     f"(family {f.add('best_family', b['family'], 'its family')}) under "
+                     f"{f.add('best_reading', b['reading'], 'its reading')} (joint likelihood "
+                     f"{f.add('best_l', f'{b.l:.3g}', 'its joint likelihood')}), saved as {b['file']}.")
+    return Verdict("\n\n".join(lines), f.table())
 
 
 def q_learning_likelihoods(runs: pd.DataFrame, obs: Observations, cell=("map", "reading")) -> pd.DataFrame:

@@ -119,55 +119,77 @@ def levels_alt(effects: pd.DataFrame) -> str:
             "of the factorial on the reconstruction. " + "; ".join(parts) + ".")
 
 
-def verdict(alone, effects, versus, by_reading, paper, n_seeds) -> str:
-    """The readings notebook's verdict, from its numbers."""
+def verdict(alone, effects, versus, by_reading, paper, n_seeds):
+    """The readings notebook's verdict, from its numbers: a :class:`aql.analysis.verdicts.Verdict`
+    whose facts hold every number the text quotes."""
+    from .verdicts import Facts, Verdict
+
+    f = Facts()
+
     def row(reading, algorithm):
         return alone[(alone["reading"] == reading) & (alone["algorithm"] == algorithm)].iloc[0]
 
     default = "default readings"
     aql_default, ql_default = row(default, "aql"), row(default, "ql")
-    rescuing = alone[(alone["algorithm"] == "aql") & (alone["converged"] > 0)
-                     & (alone["reading"] != default)]
-    ql_changed = alone[(alone["algorithm"] == "ql") & ~alone["same_runs_as_default"]
-                       & (alone["reading"] != default)]
+    f.add("seeds", n_seeds, "seeds per reading and algorithm, one at a time")
+    f.add("aql_default_converged", int(aql_default.converged), "accelerated runs converging, default readings")
+    f.add("ql_default_converged", int(ql_default.converged), "Q-learning runs converging, default readings")
+    f.add("ql_default_median", _fmt(ql_default.converged_median), "Q-learning's median convergence episode, default readings")
+    f.add("paper_ql", paper["ql"]["convergence_episode"], "the paper's Q-learning convergence episode")
+    rescuing = alone[(alone["algorithm"] == "aql") & (alone["converged"] > 0) & (alone["reading"] != default)]
+    parts = []
+    for k, r in enumerate(rescuing.itertuples()):
+        c = f.add(f"rescue_{k}_converged", int(r.converged), f"accelerated runs converging: {r.reading}")
+        m = f.add(f"rescue_{k}_median", _fmt(r.converged_median), f"their median convergence episode: {r.reading}")
+        parts.append(f"{r.reading} ({c}/{int(r.runs)}, median {m})")
     lines = [
-        f"**One at a time, on the reconstruction ({n_seeds} seeds each).** Under the default "
-        f"readings the accelerated algorithm converges in {aql_default.converged} of "
-        f"{aql_default.runs} runs and Q-learning in {ql_default.converged} (median episode "
-        f"{_fmt(ql_default.converged_median)}, the paper's {paper['ql']['convergence_episode']}). "
-        + (f"The readings under which the accelerated algorithm converges at all: "
-           + "; ".join(f"{r.reading} ({r.converged}/{r.runs}, median {_fmt(r.converged_median)})"
-                       for r in rescuing.itertuples()) + "."
-           if len(rescuing) else "No single reading makes it converge.")
-    ]
+        f"**One at a time, on the reconstruction ({f['seeds']} seeds each).** Under the default readings "
+        f"the accelerated algorithm converges in {f['aql_default_converged']} of {int(aql_default.runs)} "
+        f"runs and Q-learning in {f['ql_default_converged']} (median episode {f['ql_default_median']}, the "
+        f"paper's {f['paper_ql']}). "
+        + ("The readings under which the accelerated algorithm converges at all: " + "; ".join(parts) + "."
+           if parts else "No single reading makes it converge.")]
     faster_alone = []
-    for r in rescuing.itertuples():
+    for k, r in enumerate(rescuing.itertuples()):
         q = row(r.reading, "ql")
-        a_med, q_med = r.convergence_median, q.convergence_median
-        if not pd.isna(a_med) and (pd.isna(q_med) or a_med < q_med):
-            faster_alone.append(f"{r.reading} (accelerated {_fmt(a_med)}, Q-learning {_fmt(q_med)})")
-    lines.append("Alone, it converges before Q-learning (medians, never counting as later than any) "
-                 "under " + ("; ".join(faster_alone) if faster_alone else "none of them") + ".")
+        if not pd.isna(r.convergence_median) and (pd.isna(q.convergence_median)
+                                                  or r.convergence_median < q.convergence_median):
+            a = f.add(f"faster_{k}_aql", _fmt(r.convergence_median), f"accelerated median (never counting as later): {r.reading}")
+            b = f.add(f"faster_{k}_ql", _fmt(q.convergence_median), f"Q-learning median: {r.reading}")
+            faster_alone.append(f"{r.reading} (accelerated {a}, Q-learning {b})")
+    lines.append("Alone, it converges before Q-learning (medians, a run that never converges counting "
+                 "as later than any) under " + ("; ".join(faster_alone) if faster_alone else "none of them") + ".")
+    ql_changed = alone[(alone["algorithm"] == "ql") & ~alone["same_runs_as_default"] & (alone["reading"] != default)]
     if len(ql_changed):
-        lines.append("The readings that change Q-learning's own runs: " + "; ".join(
-            f"{r.reading} ({r.converged}/{r.runs} converge, median {_fmt(r.converged_median)})"
-            for r in ql_changed.itertuples()) + ".")
+        items = []
+        for k, r in enumerate(ql_changed.itertuples()):
+            c = f.add(f"ql_changed_{k}_converged", int(r.converged), f"Q-learning runs converging: {r.reading}")
+            m = f.add(f"ql_changed_{k}_median", _fmt(r.converged_median), f"their median: {r.reading}")
+            items.append(f"{r.reading} ({c}/{int(r.runs)} converge, median {m})")
+        lines.append("The readings that change Q-learning's own runs: " + "; ".join(items) + ".")
     counts = versus["faster"].value_counts()
-    spread = effects.groupby("factor")["share_converged"].agg(lambda s: s.max() - s.min())
+    spread = effects.groupby("factor")["share_converged"].agg(lambda x: x.max() - x.min())
     strongest = spread.sort_values(ascending=False)
+    n = f.add("factorial_cells", len(versus), "combinations of the accelerated algorithm's readings in the factorial")
+    first = f.add("factorial_aql_first", int(counts.get("aql", 0)), "combinations where the accelerated algorithm converges first")
+    after = f.add("factorial_ql_first", int(counts.get("ql", 0)), "combinations where Q-learning converges first")
+    neither = f.add("factorial_neither", int(counts.get("neither", 0)), "combinations where neither converges")
+    s0 = f.add("strongest_factor", strongest.index[0], "the factor moving the accelerated share of converging runs most")
+    d0 = f.add("strongest_spread", f"{strongest.iloc[0]:.0%}", "its spread between levels")
+    s1 = f.add("second_factor", strongest.index[1], "the next factor")
+    d1 = f.add("second_spread", f"{strongest.iloc[1]:.0%}", "its spread")
     lines.append(
-        f"**Jointly, on the reconstruction ({len(versus)} combinations of the accelerated "
-        f"algorithm's readings).** It converges before Q-learning in {counts.get('aql', 0)} of "
-        f"them, after it in {counts.get('ql', 0)}, and neither converges in "
-        f"{counts.get('neither', 0)}. The factor that moves its share of converging runs most is "
-        f"{strongest.index[0]} (METHOD.md #{FACTORS[strongest.index[0]]}: "
-        f"{strongest.iloc[0]:.0%} between its levels), then {strongest.index[1]} "
-        f"({strongest.iloc[1]:.0%}).")
-    paper_like = versus[(versus["convergence_median"] - paper["aql"]["convergence_episode"]).abs() <= 30]
+        f"**Jointly, on the reconstruction ({n} combinations of the accelerated algorithm's readings).** "
+        f"It converges before Q-learning in {first} of them, after it in {after}, and neither converges "
+        f"in {neither}. The factor that moves its share of converging runs most is {s0} (METHOD.md "
+        f"#{FACTORS[s0]}: {d0} between its levels), then {s1} ({d1}).")
+    near = f.add("near_paper", int(((versus["convergence_median"] - paper["aql"]["convergence_episode"]).abs() <= 30).sum()),
+                 "combinations whose accelerated median lies within 30 episodes of the paper's 81")
     lines.append(f"Combinations whose median is within 30 episodes of the paper's "
-                 f"{paper['aql']['convergence_episode']}: {len(paper_like)}.")
-    ens = by_reading.set_index("reading")
-    lines.append("**On the 240 generated maps**, the share of maps on which the accelerated "
-                 "algorithm converges first, by reading: " + "; ".join(
-                     f"{reading} {r.share_aql_first:.0%}" for reading, r in ens.iterrows()) + ".")
-    return "\n\n".join(lines)
+                 f"{paper['aql']['convergence_episode']}: {near}.")
+    items = []
+    for k, (reading, r) in enumerate(by_reading.set_index("reading").iterrows()):
+        items.append(f"{reading} {f.add(f'ensemble_{k}', f'{r.share_aql_first:.0%}', f'share of the 240 generated maps where the accelerated algorithm converges first: {reading}')}")
+    lines.append("**On the 240 generated maps**, the share of maps on which the accelerated algorithm "
+                 "converges first, by reading: " + "; ".join(items) + ".")
+    return Verdict("\n\n".join(lines), f.table())

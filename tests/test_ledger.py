@@ -1,0 +1,373 @@
+"""The claims ledger (aql.analysis.ledger): one allowed verdict per claim, the evaluators on small
+hand-made data, and a clear error for a missing data file."""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from aql.analysis import ledger
+from aql.analysis.claims import CLAIMS, NOTEBOOKS
+from aql.analysis.ledger import (AGREES, DEPENDS, DIFFERS, UNTESTABLE, VERDICTS, MissingDataError,
+                                 MissingFactError, Sources)
+from aql.paths import DATA_DIR, SWEEPS_DIR
+
+READINGS = {name: options for name, options in Sources().spec_readings("readings_reconstruction").items()}
+ENSEMBLE = list(Sources().spec_readings("map_ensemble"))
+
+
+def summary_row(reading, algorithm, converged, runs=200, median=float("nan"), final=float("nan"),
+                at_optimum=0, same=False):
+    return {"reading": reading, "algorithm": algorithm, "runs": runs, "converged": converged,
+            "convergence_median": median, "convergence_q1": median, "convergence_q3": median,
+            "converged_median": median, "reach_goal": converged, "final_median": final,
+            "at_optimum": at_optimum, "goal_episodes_median": 0.0, "first_goal_median": float("nan"),
+            "share_converged": converged / runs, "same_runs_as_default": same}
+
+
+def stand_ins() -> dict[str, pd.DataFrame]:
+    """Hand-made versions of the data files other notebooks are still to write, with their columns:
+    the accelerated algorithm never converges under the defaults and converges first under #4."""
+    rows = []
+    for name, options in READINGS.items():
+        alternative = options.get("q_normal_on_fail", False)
+        rows.append(summary_row(name, "ql", 200, median=343.0, final=35.0, at_optimum=50,
+                                same=name != "default readings"))
+        rows.append(summary_row(name, "aql", 130 if alternative else 0, median=300.0 if alternative else float("nan"),
+                                final=35.0 if alternative else float("nan"), at_optimum=40 if alternative else 0))
+    levels = pd.DataFrame([
+        {"factor": factor, "question": q, "level": str(level), "runs": 100, "share_converged": share,
+         "convergence_median": float("nan"), "final_median": float("nan")}
+        for factor, q, values in (("fail_ends_episode", 3, ((True, 0.1), (False, 0.0))),
+                                  ("q_normal_on_fail", 4, ((False, 0.0), (True, 0.6))),
+                                  ("greedy_values", 10, (("total", 0.2), ("normal", 0.4))))
+        for level, share in values])
+    cells = pd.DataFrame([{"map": "fig3_reconstruction", "fail_ends_episode": True, "q_normal_on_fail": qn,
+                           "algorithm": "aql", "convergence_median": 300.0 if qn else float("nan"),
+                           "converged": 10 if qn else 0, "runs": 20, "final_median": 35.0 if qn else float("nan"),
+                           "ql_median": 343.0, "faster": "aql" if qn else "ql"} for qn in (False, True)])
+    ensemble = pd.DataFrame([{"map": f"walls_{i:03d}", "family": "walls", "reading": r, "ql_median": 290.0,
+                              "convergence_median": 200.0 + i, "faster": "aql", "final_median": 33.0,
+                              "at_optimum": 30, "runs": 50} for r in ENSEMBLE for i in range(2)])
+    by_reading = pd.DataFrame([{"reading": r, "aql": 1, "ql": 1, "tie": 0, "neither": 0, "cells": 2,
+                                "share_aql_first": 0.5} for r in ENSEMBLE])
+    maps = pd.DataFrame([{"map": "walls_000", "avoids_paper_pairs_within_35": True, "enterable_goals": 4},
+                         {"map": "walls_001", "avoids_paper_pairs_within_35": False, "enterable_goals": 1}])
+    predictive = pd.DataFrame([{"p_converges": 0.5, "convergence_median": 300.0, "convergence_q05": 250.0,
+                                "convergence_q95": 400.0, "p_convergence_at_most_observed": 0.0,
+                                "p_convergence_matches": 0.0, "p_final_matches": 0.1, "p_all_match": 0.0}])
+    statistics = pd.DataFrame([{"world": "the reconstruction, default readings", "map": "fig3_reconstruction",
+                                "seeds": 100, "ql_converged": 1.0, "ql_median": 343.0, "ql_ci_low": 340.0,
+                                "ql_ci_high": 346.0, "aql_converged": 0.0, "aql_median": float("nan"),
+                                "aql_ci_low": float("nan"), "aql_ci_high": float("nan"), "aql_first": 0.0,
+                                "ql_first": 1.0, "median_difference": -158.0, "wilcoxon_p": 1e-17,
+                                "p_margin_independent": 0.0, "p_margin_same_seed": 0.0}])
+    benchmark = pd.DataFrame([{"what": "time per training step", "algorithm": "ql", "value": 50.0, "unit": "ns"},
+                              {"what": "time per training step", "algorithm": "aql", "value": 55.0, "unit": "ns"},
+                              {"what": "time per blame", "algorithm": "aql", "value": 80.0, "unit": "ns"}])
+    return {"readings": pd.DataFrame(rows), "readings_factorial_levels": levels,
+            "readings_factorial_cells": cells, "map_ensemble": ensemble, "map_ensemble_by_reading": by_reading,
+            "map_ensemble_maps": maps, "inference_predictive": predictive, "statistics": statistics,
+            "benchmark": benchmark}
+
+
+def write(folder: Path, tables: dict[str, pd.DataFrame]) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, table in tables.items():
+        table.to_csv(folder / f"{name}.csv", index=False)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory) -> Path:
+    """data/claims_measured.csv from a tiny run of this notebook's study (3 seeds)."""
+    import aql
+    from aql.analysis.verdicts import Facts
+    from aql.runs.engine import run_sweep
+    from aql.world.transitions import build_world
+
+    folder = tmp_path_factory.mktemp("measured")
+    config = aql.Config()
+    specs = ledger.study_specs(3, 2008, 2)
+    tables = {name: run_sweep(spec, folder / "store" / name, jobs=1).table(episodes=True)
+              for name, spec in specs.items()}
+    f = Facts()
+    ledger.study_facts(tables["main"], config.c, f)
+    ledger.schedule_facts(tables["schedules"], tables["main"], f)
+    ledger.identity_facts(tables["identity"], f)
+    kept, worlds = {}, {}
+    for source in ledger.study_sources():
+        grid = source.grid()
+        worlds[source.name] = build_world(grid)
+        for variant, (algorithm, reading) in ledger.VARIANTS.items():
+            options = {"q_normal_on_fail": True} if reading == ledger.QNOF else {}
+            kept[(source.name, variant)] = [aql.run(algorithm, s, config.replace(**options), grid) for s in range(2)]
+    ledger.table_run_facts(kept, worlds, config.tau_min, f)
+    grid = aql.load_map()
+    ledger.setup_facts(config, grid, build_world(grid), kept[(ledger.RECONSTRUCTION, "ql")][0], f)
+    curves = ledger.episode_curves(tables["main"])
+    write(folder / "data", {"claims_measured": f.table()})
+    curves.to_csv(folder / "curves.csv", index=False)
+    return folder
+
+
+@pytest.fixture()
+def full_data(tmp_path, measured) -> Path:
+    """The repository's data files, this notebook's measured facts, and stand-ins for the files the
+    other notebooks have not written yet."""
+    folder = tmp_path / "data"
+    folder.mkdir()
+    for path in DATA_DIR.glob("*.csv"):
+        if not path.name.startswith("claims"):
+            (folder / path.name).symlink_to(path)
+    shutil.copy(measured / "data" / "claims_measured.csv", folder)
+    write(folder, {name: table for name, table in stand_ins().items() if not (folder / f"{name}.csv").exists()})
+    return folder
+
+
+# --- the inventory ---------------------------------------------------------------------------------
+
+def test_every_claim_has_exactly_one_evaluator():
+    ids = [c.id for c in CLAIMS]
+    assert set(ledger.EVALUATORS) == set(ids)
+    assert len(ids) == len(set(ids))
+    with pytest.raises(ValueError, match="two evaluators"):
+        ledger.evaluates(ids[0])(lambda src: None)
+
+
+def test_every_claim_gets_exactly_one_allowed_verdict(full_data):
+    table = ledger.build_ledger(Sources(full_data))
+    assert list(table.columns) == list(ledger.LEDGER_COLUMNS)
+    assert table["id"].tolist() == [c.id for c in CLAIMS]
+    assert table["verdict"].isin(VERDICTS).all()
+    assert table["notebook"].isin(list(NOTEBOOKS) + [""]).all()
+    for claim, row in zip(CLAIMS, table.itertuples()):
+        if not claim.testable:
+            assert row.verdict == UNTESTABLE, claim.id
+        if row.verdict != UNTESTABLE:
+            assert row.ours and row.source, claim.id  # a verdict quotes numbers from a data file
+        for name in row.source.split():
+            assert name.startswith("data/") and name.endswith(".csv"), (claim.id, name)
+    summary = ledger.summary(table)
+    assert summary.set_index("scope").loc["all", "claims"] == len(CLAIMS)
+    text = ledger.ledger_verdict(table)
+    assert str(len(CLAIMS)) in text.text and not text.facts.empty
+
+
+def test_untestable_claims_need_no_data(tmp_path):
+    src = Sources(tmp_path)
+    for claim in CLAIMS:
+        if not claim.testable:
+            assert ledger.evaluate(claim, src)["verdict"] == UNTESTABLE
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_rules_table_is_rules():
+    table = ledger.rules_table()
+    assert table["rule"].tolist() == list(ledger.RULES)
+    for name, value in zip(table["rule"], table["value"]):
+        assert ledger.parse_value(value) == ledger.rule(name)
+
+
+# --- a missing data file ----------------------------------------------------------------------------
+
+def test_a_missing_data_file_is_a_clear_error_naming_it(tmp_path):
+    src = Sources(tmp_path)
+    with pytest.raises(MissingDataError, match=r"readings\.csv is missing: it is written by notebooks/readings"
+                                               r"\.ipynb; run `python -m aql reproduce readings` first"):
+        src.table("readings")
+    with pytest.raises(MissingDataError, match=r"benchmark\.csv is missing: it is written by benchmarks/speed\.py"):
+        ledger.entry("aql-cost-almost-same", src)
+    with pytest.raises(MissingDataError, match="claims_measured.csv is missing: it is written by notebooks/claims"):
+        ledger.build_ledger(src)
+
+
+def test_missing_files_can_be_marked_instead(tmp_path):
+    table = ledger.build_ledger(Sources(tmp_path), on_missing="mark")
+    marked = table[table["verdict"] == ""]
+    assert len(marked) and marked["note"].str.startswith("missing: ").all()
+    assert (table.loc[table["verdict"] != "", "verdict"] == UNTESTABLE).all()
+
+
+def test_a_missing_row_or_fact_names_the_file(tmp_path):
+    write(tmp_path, {"fig3_map_verdict": pd.DataFrame({"fact": ["size_holds"], "value": ["True"],
+                                                       "meaning": ["m"]})})
+    with pytest.raises(MissingFactError, match=r"data/fig3_map_verdict\.csv has no fact 'fail_states_holds'"):
+        ledger.entry("fig3-caption-20x20", Sources(tmp_path))
+
+
+def test_writers_of_the_files_read():
+    assert ledger.writer_of("readings_factorial_cells") == "notebooks/readings.ipynb"
+    assert ledger.writer_of("map_ensemble_by_reading") == "notebooks/map_ensemble.ipynb"
+    assert ledger.writer_of("fig4_learning_curve_verdict") == "notebooks/fig4_learning_curve.ipynb"
+    assert ledger.notebook_of("benchmark") == ""
+    assert ledger.notebook_of("claims_measured") == "claims"
+
+
+def test_claims_data_are_read_from_the_notebooks_own_folder(tmp_path):
+    src = Sources(tmp_path / "a", own_dir=tmp_path / "b")
+    assert src.path("claims_measured").parent == tmp_path / "b"
+    assert src.path("readings").parent == tmp_path / "a"
+
+
+# --- the evaluators on hand-made data -------------------------------------------------------------
+
+def facts(**values) -> pd.DataFrame:
+    return pd.DataFrame({"fact": list(values), "value": [str(v) for v in values.values()],
+                         "meaning": ["hand-made"] * len(values)})
+
+
+def test_parse_value_and_numbers():
+    assert [ledger.parse_value(v) for v in ("3", "0.5", "True", "", "nan", "a b")][:4] == [3, 0.5, True, None]
+    assert math.isnan(ledger.parse_value("nan")) and ledger.parse_value("a b") == "a b"
+    assert ledger.num(1000) == "1,000" and ledger.num(343.0) == "343" and ledger.num(0.0343) == "0.0343"
+    assert ledger.episode(float("nan")) == "never" and ledger.pct(0.495) == "50%"
+    assert ledger.quoted_numbers("params-c-pmin-pmax") == [3.0, 0.1, 0.9]
+    assert ledger.quoted_numbers("greedy-cap-1000") == [1000.0]
+
+
+def test_over_and_combine():
+    assert ledger.over([("a", True), ("b", True)]) == AGREES
+    assert ledger.over([("a", False), ("b", False)]) == DIFFERS
+    assert ledger.over([("a", True), ("b", False)]) == DEPENDS
+    assert ledger.combine(AGREES, DEPENDS) == DEPENDS and ledger.combine(DEPENDS, DIFFERS) == DIFFERS
+    assert ledger.combine(AGREES, AGREES) == AGREES and ledger.combine(UNTESTABLE) == UNTESTABLE
+    note = ledger.split_note([(("m1", "default"), True), (("m1", "#4"), False), (("m2", "#4"), True)])
+    assert note == "holds for m1 (default) and m2 (#4); not for m1 (#4)"
+
+
+def readings_table(aql_default, aql_alternative, alternative="#4 QN also updated on a fail move"):
+    return pd.DataFrame([summary_row("default readings", "ql", 200, median=343.0, final=35.0),
+                         summary_row("default readings", "aql", *aql_default),
+                         summary_row(alternative, "ql", 200, median=343.0, final=35.0, same=True),
+                         summary_row(alternative, "aql", *aql_alternative)])
+
+
+def with_levels(folder, readings):
+    return write(folder, {"readings": readings, "readings_factorial_levels": stand_ins()["readings_factorial_levels"]})
+
+
+def test_a_claim_stating_one_reading_depends_on_it_only_if_the_results_differ(tmp_path):
+    claim = next(c for c in CLAIMS if c.id == "table2-qn-else-branch")
+    differ = with_levels(tmp_path / "a", readings_table((0,), (130, 200, 300.0)))
+    assert ledger.evaluate(claim, Sources(differ))["verdict"] == DEPENDS
+    same = with_levels(tmp_path / "b", readings_table((120, 200, 310.0), (125, 200, 305.0)))
+    entry = ledger.evaluate(claim, Sources(same))
+    assert entry["verdict"] == AGREES and "the same under both" in entry["note"]
+    assert entry["source"] == "data/readings.csv data/readings_factorial_levels.csv"
+
+
+def test_cost_against_the_benchmark(tmp_path):
+    measured = facts(**{"fig3_reconstruction|aql|blame_steps_share": 0.01,
+                        "fig3_reconstruction|aql|blame_writes_per_step": 0.07, "c": 3})
+
+    def verdict(aql_step):
+        bench = stand_ins()["benchmark"]
+        bench.loc[(bench["what"] == "time per training step") & (bench["algorithm"] == "aql"), "value"] = aql_step
+        folder = write(tmp_path / str(aql_step), {"benchmark": bench, "claims_measured": measured})
+        return ledger.entry("aql-cost-almost-same", Sources(folder))
+
+    assert verdict(55.0).verdict == AGREES
+    entry = verdict(90.0)
+    assert entry.verdict == DIFFERS and "ratio 1.8" in entry.numbers and "make benchmark" in entry.note
+
+
+def cell_facts(maps, **per_variant):
+    values = {"study_maps": ", ".join(maps), "study_seeds": 2}
+    for m in maps:
+        for variant, quantities in per_variant.items():
+            for quantity, value in quantities.items():
+                values[f"{m}|{variant}|{quantity}"] = value
+    return facts(**values)
+
+
+def test_qf_predicts_by_the_share_of_fail_moves_already_blamed(tmp_path):
+    share = {"foreseen_share": 0.9, "fail_share_201_end": 0.5}
+    table = cell_facts(["m1", "m2"], ql={"feared_share": 0.5, "fail_share_201_end": 0.1}, aql=share,
+                       aql_qnof={**share, "foreseen_share": 0.3})
+    entry = ledger.entry("qf-predicts-fail-few-steps", Sources(write(tmp_path, {"claims_measured": table})))
+    assert entry.verdict == DEPENDS
+    assert "holds for m1 (default) and m2 (default); not for m1 (#4) and m2 (#4)" in entry.note
+
+
+def test_more_exploratory_needs_more_pairs_and_states(tmp_path):
+    q = {"pairs_visited_by_200_median": 1000, "states_visited_by_200_median": 300, "pairs_visited_median": 1300}
+    more = {"pairs_visited_by_200_median": 1100, "states_visited_by_200_median": 320, "pairs_visited_median": 1300}
+    same = {"pairs_visited_by_200_median": 1010, "states_visited_by_200_median": 300, "pairs_visited_median": 1300}
+    a = write(tmp_path / "a", {"claims_measured": cell_facts(["fig3_reconstruction"], ql=q, aql=more, aql_qnof=more)})
+    b = write(tmp_path / "b", {"claims_measured": cell_facts(["fig3_reconstruction"], ql=q, aql=same, aql_qnof=same)})
+    assert ledger.entry("more-exploratory-iv-b", Sources(a)).verdict == AGREES
+    assert ledger.entry("more-exploratory-iv-b", Sources(b)).verdict == DIFFERS
+
+
+def test_ql_always_fell_early(tmp_path):
+    q = {"fail_share_early": 1.0, "no_goal_early": 2, "runs": 2, "first_goal_median": 250.0}
+    early = {"fail_share_early": 0.9, "no_goal_early": 1, "runs": 2, "first_goal_median": 15.0}
+    a = write(tmp_path / "a", {"claims_measured": cell_facts(["m1"], ql=q)})
+    assert ledger.entry("ql-always-fell-early", Sources(a)).verdict == AGREES
+    values = {"study_maps": "m1, m2", **{f"m1|ql|{k}": v for k, v in q.items()},
+              **{f"m2|ql|{k}": v for k, v in early.items()}}
+    b = write(tmp_path / "b", {"claims_measured": facts(**values)})
+    entry = ledger.entry("ql-always-fell-early", Sources(b))
+    assert entry.verdict == DEPENDS and "not for m2" in entry.note
+
+
+def test_the_paper_s_single_run_against_our_medians(tmp_path):
+    """Q-learning's 287: differs on the reconstruction (median 343); depends when some generated
+    maps' medians lie within the tolerance."""
+    readings = pd.DataFrame([summary_row("default readings", "ql", 200, median=343.0)])
+
+    def verdict(map_median):
+        folder = tmp_path / str(map_median)
+        folder.mkdir()
+        for name in ("fig4_learning_curve_verdict", "fig4_learning_curve_headline"):
+            (folder / f"{name}.csv").symlink_to(DATA_DIR / f"{name}.csv")
+        ensemble = stand_ins()["map_ensemble"].assign(ql_median=map_median)
+        write(folder, {"readings": readings, "map_ensemble": ensemble})
+        return ledger.entry("ql-convergence-287", Sources(folder))
+
+    near, far = verdict(290.0), verdict(400.0)
+    assert near.verdict == DEPENDS and "some generated maps" in near.note
+    assert far.verdict == DIFFERS and "343 [" in far.numbers
+
+
+def test_reward_above_every_path_of_its_length_differs(tmp_path):
+    f = facts(reward_ql_paper=975.7, reward_ql_length=35.0, reward_ql_formula=974.97, reward_ql_qn_max=974.97,
+              reward_ql_qn_median=974.97, reward_ql_seeds=289.0, reward_ql_n_fit=35.28)
+    entry = ledger.entry("ql-total-reward-975-7", Sources(write(tmp_path, {"fig4_learning_curve_verdict": f})))
+    assert entry.verdict == DIFFERS and "0.73 above" in entry.note
+
+
+def test_setup_numbers_come_from_the_quote_and_the_config(tmp_path):
+    f = facts(**{"config|c": 3, "config|p_min": 0.1, "config|p_max": 0.8})
+    entry = ledger.entry("params-c-pmin-pmax", Sources(write(tmp_path, {"claims_measured": f})))
+    assert entry.verdict == DIFFERS and "p_max = 0.8" in entry.numbers and "the paper: 3, 0.1, 0.9" in entry.numbers
+
+
+def test_study_facts_of_the_tiny_run(measured):
+    table = ledger.FactTable("claims_measured", pd.read_csv(measured / "data" / "claims_measured.csv", dtype=str,
+                                                            keep_default_na=False))
+    assert table["world|cells_with_4_actions"] == 324 and table["world|corner_actions"] == 2
+    assert table["nofail|default|identical"] == table["nofail|default|seeds"] == 2
+    assert table["fig3_reconstruction|ql|fails_foreseen"] == 0  # Q-learning never blames a pair
+    assert table["fig3_reconstruction|aql|fails_feared"] == 0  # #4's default: QN never sees the -100
+    assert 0 <= table["fig3_reconstruction|aql|foreseen_share"] <= 1
+    curves = pd.read_csv(measured / "curves.csv")
+    assert set(curves["variant"]) == set(ledger.VARIANTS) and curves["episode"].max() == 500
+    assert np.all(np.diff(curves[(curves["maps"] == "the reconstruction") & (curves["variant"] == "ql")]
+                          ["pairs_visited_median"]) >= 0)
+
+
+def test_the_spec_files_name_the_readings_the_ledger_uses():
+    src = Sources()
+    assert src.reading_named("readings_reconstruction") == "default readings"
+    for options in ({"q_normal_on_fail": True}, {"fail_ends_episode": False}, {"greedy_values": "normal"},
+                    {"max_steps": 1000, "max_steps_is_failure": True},
+                    {"q_normal_on_fail": True, "greedy_values": "normal"}):
+        src.reading_named("readings_reconstruction", **options)
+    assert (SWEEPS_DIR / "map_ensemble.yaml").is_file()
