@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 SEEDS ?= 0-999
 STORE ?= build/sweeps
 
-.PHONY: reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble
+.PHONY: reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic
 
 $(STAMP): environment.txt requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,6 +17,7 @@ $(STAMP): environment.txt requirements.lock pyproject.toml
 ## The main job: every notebook through papermill (data/, figures/, notebooks/), then the headline table.
 reproduce: $(STAMP)
 	$(PY) -m aql reproduce
+	$(PY) -m aql.notebook.readme
 	mkdir -p build
 	$(PY) -m aql run --algorithm ql --algorithm aql --seeds $(SEEDS) --out build/headline.csv
 	$(PY) -m aql summary build/headline.csv
@@ -31,7 +32,7 @@ benchmark: $(STAMP)
 ## The studies too large for make reproduce. Each runs its spec (data/sweeps/NAME.yaml) into a
 ## resumable store ($(STORE)/NAME) and writes the per-run table the notebooks read,
 ## data/sweeps/NAME.parquet. Interrupted, the same command goes on where it stopped.
-studies: study-map-ensemble study-factorial-reconstruction study-factorial-ensemble
+studies: study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic
 
 study-map-ensemble: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/map_ensemble.yaml --out $(STORE)/map_ensemble --table data/sweeps/map_ensemble.parquet
@@ -45,6 +46,12 @@ study-factorial-reconstruction: $(STAMP)
 study-factorial-ensemble: $(STAMP)
 	$(PY) -m aql.analysis.inference candidates data/sweeps/map_ensemble.parquet data/sweeps/map_ensemble.yaml data/sweeps/candidate_maps --never-visited-min 3
 	$(PY) -m aql sweep data/sweeps/factorial_ensemble.yaml --out $(STORE)/factorial_ensemble --table data/sweeps/factorial_ensemble.parquet
+
+study-stochastic: $(STAMP)
+	$(PY) -m aql sweep data/sweeps/stochastic.yaml --out $(STORE)/stochastic --table data/sweeps/stochastic.parquet
+	$(PY) -m aql.analysis.stochastic curves $(STORE)/stochastic data/sweeps/stochastic_curves.parquet
+	$(PY) -m aql.analysis.stochastic measures $(STORE)/stochastic data/sweeps/stochastic_measures.parquet
+	$(PY) -m aql.analysis.stochastic examples $(STORE)/stochastic data/sweeps/stochastic_examples.parquet --map fig3_reconstruction
 
 ## Regenerate requirements.lock: environment.txt into a fresh venv (build/lock-venv), then pip freeze.
 lock:
