@@ -216,3 +216,14 @@ def test_output_dir_as_a_parameter_is_honoured(tmp_path):
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "out" / "notebooks" / "fig3_map.ipynb").exists()
     assert (tmp_path / "out" / "data" / "fig3_map.csv").exists()
+
+
+def test_the_readme_numbers_are_those_of_the_data_files():
+    """Every block of the README rendered from data/ is up to date (python -m aql.notebook.readme)."""
+    from aql.notebook import readme
+
+    text = readme.README.read_text(encoding="utf-8")
+    blocks = readme.BLOCK.findall(text)
+    assert blocks, "the README has no rendered blocks"
+    _, changed = readme.update(text)
+    assert not changed, f"out of date: {changed} (run python -m aql.notebook.readme)"

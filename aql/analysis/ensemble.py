@@ -102,8 +102,8 @@ def verdict(per_map, by_reading, by_family, associations, features, reading, rec
         f"{f.add('aql_maps_converging', len(aql_conv), 'maps where the accelerated median converges')} "
         f"(median {f.add('aql_median_over_maps', _fmt(aql_conv.median() if len(aql_conv) else float('nan')), 'median over maps of the accelerated median')}; "
         f"the paper's {paper['aql']['convergence_episode']}). On the reconstruction: Q-learning "
-        f"{f.add('reconstruction_ql', _fmt(reconstruction['ql'] if reconstruction['ql'] < 520 else float('nan')), 'Q-learning median on the reconstruction')}, "
-        f"accelerated {f.add('reconstruction_aql', _fmt(reconstruction['aql'] if reconstruction['aql'] < 520 else float('nan')), 'accelerated median on the reconstruction')}.")
+        f"{f.add('reconstruction_ql', _fmt(reconstruction['ql']), 'Q-learning median on the reconstruction')}, "
+        f"accelerated {f.add('reconstruction_aql', _fmt(reconstruction['aql']), 'accelerated median on the reconstruction')}.")
     close = focus[((focus["convergence_median"] - paper["aql"]["convergence_episode"]).abs() <= 30)
                   & ((focus["ql_median"] - paper["ql"]["convergence_episode"]).abs() <= 30)]
     lines.append(f"Maps whose two medians both lie within 30 episodes of the paper's "
@@ -114,7 +114,8 @@ def verdict(per_map, by_reading, by_family, associations, features, reading, rec
                  + "; ".join(f"{name} {f.add(f'family_{name}', f'{v:.0%}', f'share of {name} maps won by the accelerated algorithm')}"
                              for name, v in fam.items()) + ".")
     top = associations[associations["reading"] == reading].head(3)
-    lines.append("The features that go most with its winning (AUC, 0.5 = no relation): " + "; ".join(
+    lines.append("The features that go most with its winning (AUC: the chance that a map it wins has "
+                 "the larger value; 0.5 = no relation, near 0 = smaller where it wins): " + "; ".join(
         f"{t.feature} {f.add(f'auc_{t.feature}', round(t.auc, 2), f'AUC of {t.feature}')} (median "
         f"{f.add(f'where_{t.feature}', t.median_where_aql_first, f'median {t.feature} on maps it wins')} on the maps it wins, "
         f"{f.add(f'else_{t.feature}', t.median_elsewhere, f'median {t.feature} elsewhere')} elsewhere)"

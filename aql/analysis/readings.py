@@ -52,6 +52,8 @@ def level_effects(runs: pd.DataFrame, factors) -> pd.DataFrame:
             median = float(np.median(conv))
             rows.append({
                 "factor": factor, "question": FACTORS.get(factor), "level": str(level),
+                "default": factor in DEFAULT_LEVELS and level == DEFAULT_LEVELS[factor]
+                or (factor == "reading" and "no step limit" in str(level)),
                 "runs": len(group), "share_converged": float((conv <= episodes).mean()),
                 "convergence_median": median if median <= episodes else float("nan"),
                 "final_median": float(reached["final_greedy_steps"].median()) if len(reached) else float("nan"),

@@ -10,7 +10,7 @@ import pandas as pd
 
 from . import ALGORITHM_STYLE
 
-NEVER = 520  # where "never" is drawn on an episode axis
+NEVER = 580  # where "never" is drawn on an episode axis (apart from episode 500)
 
 
 def plot_ensemble(per_map: pd.DataFrame, by_family: pd.DataFrame, reading: str,
@@ -37,7 +37,7 @@ def plot_ensemble(per_map: pd.DataFrame, by_family: pd.DataFrame, reading: str,
     ax.set_xlabel("median convergence episode on a map (METHOD.md #12)")
     ax.set_ylabel("share of maps at or below")
     ax.set_title(f"(a) over {len(part)} maps, {reading}", fontsize=9, loc="left")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper left")
     ax.grid(color="#e5e5e5")
 
     x = part["ql_median"].fillna(NEVER).to_numpy()
@@ -47,8 +47,9 @@ def plot_ensemble(per_map: pd.DataFrame, by_family: pd.DataFrame, reading: str,
     for family in families:
         sel = (part["family"] == family).to_numpy()
         bx.scatter(x[sel], y[sel], s=18, marker=markers[family], alpha=0.7, label=family)
-    if reconstruction:
-        bx.scatter([reconstruction["ql"]], [reconstruction["aql"]], s=120, marker="*",
+    if reconstruction:  # its medians, NaN for never
+        star = {a: NEVER if np.isnan(v) else v for a, v in reconstruction.items()}
+        bx.scatter([star["ql"]], [star["aql"]], s=120, marker="*",
                    color="black", label="the reconstruction", zorder=5)
     if paper:
         bx.scatter([paper["ql"]["convergence_episode"]], [paper["aql"]["convergence_episode"]],
@@ -64,7 +65,7 @@ def plot_ensemble(per_map: pd.DataFrame, by_family: pd.DataFrame, reading: str,
     bx.set_xlabel("Q-learning's median convergence episode")
     bx.set_ylabel("accelerated Q-learning's median")
     bx.set_title("(b) each map (one point)", fontsize=9, loc="left")
-    bx.legend(fontsize=7, loc="upper left")
+    bx.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3)
     bx.grid(color="#e5e5e5")
 
     readings = list(dict.fromkeys(by_family["reading"]))
@@ -74,6 +75,10 @@ def plot_ensemble(per_map: pd.DataFrame, by_family: pd.DataFrame, reading: str,
         sub = by_family[by_family["family"] == family].set_index("reading").reindex(readings)
         cx.barh(np.arange(len(readings)) + j * width, sub["share_aql_first"], height=width,
                 label=family)
+    for i, reading in enumerate(readings):
+        if (by_family[by_family["reading"] == reading]["share_aql_first"] == 0).all():
+            cx.text(0.01, i + 0.4 - width / 2, "no map of any family", va="center", fontsize=7,
+                    color="#555555")
     cx.set_yticks(np.arange(len(readings)) + 0.4 - width / 2)
     cx.set_yticklabels(["\n".join(textwrap.wrap(r, 28)) for r in readings], fontsize=7.5)
     cx.invert_yaxis()

@@ -48,7 +48,7 @@ def plot_one_at_a_time(table: pd.DataFrame, paper: dict, episodes: int = 500,
     ax.set_xlabel("convergence episode, median over the runs that converge (METHOD.md #12)")
     ax.set_title("(a) when each algorithm converges", fontsize=10, loc="left")
     ax.grid(axis="x", color="#dddddd")
-    ax.legend(fontsize=7.5, loc="lower right", framealpha=0.95)
+    ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, framealpha=0.95)
     bx.set_xlim(0, 1)
     bx.set_xlabel("share of runs that converge")
     bx.set_title("(b) how many runs converge", fontsize=10, loc="left")
@@ -70,7 +70,8 @@ def plot_levels(effects: pd.DataFrame, title: str = "") -> plt.Figure:
         ax.bar(range(len(part)), part["share_converged"], color=ALGORITHM_STYLE["aql"]["color"],
                alpha=0.85, hatch="..", edgecolor="white")
         ax.set_xticks(range(len(part)))
-        ax.set_xticklabels(["\n".join(textwrap.wrap(str(v), 9)) for v in part["level"]], fontsize=7.5)
+        ax.set_xticklabels(["\n".join(textwrap.wrap(str(v), 9)) + ("\n(default)" if d else "")
+                            for v, d in zip(part["level"], part["default"])], fontsize=7.5)
         question = part["question"].iloc[0]
         ax.set_title(f"#{question}\n{factor}" if question else factor, fontsize=8)
         ax.set_ylim(0, 1)
