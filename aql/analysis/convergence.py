@@ -8,10 +8,14 @@ received reward" 975.7 and 971.3.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
 from ..config import CONVERGENCE_RULES, ConfigError
+
+if TYPE_CHECKING:  # the rules need numpy alone; pandas loads for the tables
+    import pandas as pd
 
 PAPER = {
     "ql": {"convergence_episode": 287, "final_greedy_steps": 35, "total_reward": 975.7},
@@ -87,6 +91,8 @@ def settle_episode(values: np.ndarray, expected: float, tolerance: float = 0.01)
 
 def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> pd.DataFrame:
     """One row per (algorithm, seed): convergence episode, final greedy length and Q sums."""
+    import pandas as pd
+
     rows = []
     for (algorithm, seed), run in episodes.groupby(["algorithm", "seed"], sort=True):
         run = run.sort_values("episode")
@@ -112,6 +118,8 @@ def headline(seeds: pd.DataFrame, optimum: int = 33) -> pd.DataFrame:
 
     ``optimum`` is the map's shortest fail-free path (33 on the paper's map).
     """
+    import pandas as pd
+
     rows = []
     for algorithm in [a for a in ("ql", "aql") if a in set(seeds["algorithm"])]:
         s = seeds[seeds["algorithm"] == algorithm]
@@ -142,6 +150,8 @@ def headline(seeds: pd.DataFrame, optimum: int = 33) -> pd.DataFrame:
 def final_length_counts(seeds: pd.DataFrame, algorithm: str, cap: int = 1000, top: int = 6) -> str:
     """'33: 19, 35: 35, loop: 4, ...' for the most common final greedy lengths; a run that
     reached no goal is counted by how it ended (fail, loop or cap: METHOD.md #11)."""
+    import pandas as pd
+
     s = seeds[seeds["algorithm"] == algorithm]
     ends = s["final_greedy_end"] if "final_greedy_end" in s else np.where(
         s["final_greedy_steps"] < cap, "goal", "cap")

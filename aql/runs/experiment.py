@@ -15,15 +15,17 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Callable, Iterable, Sequence
 
 import numpy as np
-import pandas as pd
 
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, PAPER_TRACKED_PAIRS, Config, ConfigError
 from ..learners.protocol import GREEDY_ENDS, OUTCOMES, run_protocol
 from ..world.grid import GridMap, action_index, load_map, state_index
 from ..world.transitions import World, build_world
+
+if TYPE_CHECKING:  # pandas loads only where a table is made (a worker's runs need none)
+    import pandas as pd
 
 
 
@@ -120,6 +122,8 @@ class RunRecord:
 
     def episodes(self) -> pd.DataFrame:
         """One tidy row per episode."""
+        import pandas as pd
+
         return pd.DataFrame(self.episode_columns())
 
 
@@ -204,6 +208,8 @@ def run_in_world(algorithm: str, seed: int, config: Config, world: World, where:
      t_episode, t_step, t_state, t_action, t_next, t_p_fail, overflow) = out
     trace = None
     if trace_window is not None:
+        import pandas as pd
+
         trace = pd.DataFrame({
             "episode": t_episode,
             "step": t_step,
