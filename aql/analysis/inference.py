@@ -90,20 +90,23 @@ def likelihoods(runs: pd.DataFrame, obs: Observations, cell) -> pd.DataFrame:
     runs matching all its observations (``l_ql``, ``l_aql``), their product ``l`` (the chance
     that one run of each reproduces everything), and the share matching each observation alone
     (``ql_convergence``, ... ``aql_reward``)."""
-    rows = []
-    for key, group in runs.groupby(list(cell), sort=False):
-        key = key if isinstance(key, tuple) else (key,)
-        row = dict(zip(cell, key))
-        for algorithm in ("ql", "aql"):
-            part = group[group["algorithm"] == algorithm]
-            matches = observation_matches(part, obs, algorithm)
-            row[f"n_{algorithm}"] = len(part)
-            row[f"l_{algorithm}"] = float(matches.all(axis=1).mean()) if len(part) else np.nan
-            for name in matches.columns:
-                row[f"{algorithm}_{name}"] = float(matches[name].mean()) if len(part) else np.nan
-        row["l"] = row["l_ql"] * row["l_aql"]
-        rows.append(row)
-    return pd.DataFrame(rows)
+    cell = list(cell)
+    parts = []
+    for algorithm in ("ql", "aql"):
+        part = runs[runs["algorithm"] == algorithm]
+        matches = observation_matches(part, obs, algorithm)
+        matches.columns = [f"{algorithm}_{c}" for c in matches.columns]
+        matches[f"l_{algorithm}"] = matches.all(axis=1)
+        matches[f"n_{algorithm}"] = 1
+        grouped = pd.concat([part[cell], matches.astype(float)], axis=1).groupby(cell, sort=False)
+        table = grouped.mean()
+        table[f"n_{algorithm}"] = grouped.size()
+        parts.append(table)
+    out = parts[0].join(parts[1], how="outer").reset_index()
+    order = runs[cell].drop_duplicates()
+    out = order.merge(out, on=cell, how="left")
+    out["l"] = out["l_ql"] * out["l_aql"]
+    return out
 
 
 def prior(cells: pd.DataFrame, family_column: str = "family", map_column: str = "map") -> np.ndarray:
@@ -168,11 +171,17 @@ def predictive(runs: pd.DataFrame, cells: pd.DataFrame, cell, obs: Observations,
 
 
 def ranked(cells: pd.DataFrame, top: int = 10) -> pd.DataFrame:
-    """The cells most consistent with everything reported: by the joint likelihood ``l``, then,
-    where it is 0 everywhere, by the product of the per-observation shares (a softer score)."""
+    """The cells most consistent with everything reported: by the joint likelihood ``l``, then by a
+    softer score, the geometric mean over every observation of its smoothed share
+    ((matching runs + 1/2) / (runs + 1): no observation met by no run sets the score to 0, and a
+    cell meeting more observations more often scores higher)."""
     out = cells.copy()
-    shares = [c for c in out.columns if c.startswith(("ql_", "aql_")) and c not in ("ql_median",)]
-    out["soft_score"] = np.prod([out[c].fillna(0.0).to_numpy() for c in shares], axis=0)
+    shares = [c for c in out.columns if c.startswith(("ql_", "aql_")) and c != "ql_source"]
+    smoothed = []
+    for column in shares:
+        n = out["n_ql"] if column.startswith("ql_") else out["n_aql"]
+        smoothed.append(np.log((out[column].fillna(0.0) * n + 0.5) / (n + 1)))
+    out["soft_score"] = np.exp(np.mean(smoothed, axis=0))
     return out.sort_values(["l", "soft_score"], ascending=False, kind="stable").head(top)
 
 
@@ -207,7 +216,7 @@ def overview(cells: pd.DataFrame, reconstruction: pd.DataFrame, stage_one: pd.Da
         ("the reconstruction: largest accelerated likelihood", float(reconstruction["l_aql"].max())),
         ("the reconstruction: largest joint likelihood", float(reconstruction["l"].max())),
     ]
-    for name in [c for c in cells.columns if c.startswith(("ql_", "aql_"))]:
+    for name in [c for c in cells.columns if c.startswith(("ql_", "aql_")) and c != "ql_source"]:
         rows.append((f"stage two: share of runs matching {name} (mean over cells)", float(cells[name].mean())))
         rows.append((f"the reconstruction: share matching {name} (best reading)", float(reconstruction[name].max())))
     return pd.DataFrame(rows, columns=["quantity", "value"])
@@ -288,7 +297,7 @@ def consistent_readings(folder) -> list[tuple[str, str, dict]]:
 
 
 def verdict(summary: pd.DataFrame, marginals: pd.DataFrame, prediction: dict, saved: pd.DataFrame,
-            stage_one: pd.DataFrame, obs: Observations, paper: dict):
+            stage_one: pd.DataFrame, obs: Observations, paper: dict, moves: pd.DataFrame | None = None):
     """The inference notebook's verdict, from its numbers (a Verdict: text and facts)."""
     from .verdicts import Facts, Verdict
 
@@ -326,17 +335,30 @@ def verdict(summary: pd.DataFrame, marginals: pd.DataFrame, prediction: dict, sa
         f"algorithms matching (largest joint likelihood "
         f"{quantity('largest_l', 'largest joint likelihood of a cell', '{:.3g}')}).")
     if support > 0:
-        post = marginals[marginals["posterior"] > 0]
+        post = marginals[marginals["given_all"] > 0].sort_values("given_all", ascending=False)
         leading = []
         for column in [c for c in dict.fromkeys(post["column"]) if c != "map"]:
             top = post[post["column"] == column].iloc[0]
-            prior = marginals[(marginals["column"] == column) & (marginals["value"] == top["value"])]["prior"].iloc[0]
-            leading.append(f"{column} = {top['value']} ({f.add(f'posterior_{column}', f'{top.posterior:.0%}', f'posterior mass of {column} = {top.value}')}, "
-                           f"prior {f.add(f'prior_{column}', f'{prior:.0%}', f'prior mass of {column} = {top.value}')})")
+            leading.append(f"{column} = {top['value']} ({f.add(f'posterior_{column}', f'{top.given_all:.0%}', f'posterior mass of {column} = {top.value}')}, "
+                           f"prior {f.add(f'prior_{column}', f'{top.prior:.0%}', f'prior mass of {column} = {top.value}')})")
         lines.append("Where the posterior mass lies: " + "; ".join(leading) + ".")
     else:
         lines.append("No world in the prior reproduces every number the paper reports within these "
                      "tolerances: the posterior is empty, and the ranking below is by the softer score.")
+    for who, name in (("ql", "Q-learning's numbers alone"), ("aql", "the accelerated algorithm's numbers alone")):
+        items = []
+        for column in dict.fromkeys(marginals["column"]):
+            part = marginals[marginals["column"] == column]
+            if part[f"given_{who}"].sum() <= 0:
+                continue
+            top = part.sort_values(f"given_{who}", ascending=False).iloc[0]
+            if top[f"given_{who}"] - top["prior"] >= 0.10:  # only what the numbers move
+                share = f.add(f"given_{who}_{column}", f"{top[f'given_{who}']:.0%}",
+                              f"mass on {column} = {top['value']} given {name}")
+                prior = f.add(f"prior_{who}_{column}", f"{top['prior']:.0%}", f"its prior mass")
+                items.append(f"{column} = {top['value']} ({share}, prior {prior})")
+        if items:
+            lines.append(f"Weighed by {name}, the mass moves to: " + "; ".join(items) + ".")
     if prediction.get("mass", 0) > 0:
         p = {k: f.add(f"predictive_{k}", v, f"predictive (from Q-learning's observations alone): {k}")
              for k, v in prediction.items() if k not in ("mass", "episodes")}
@@ -347,27 +369,110 @@ def verdict(summary: pd.DataFrame, marginals: pd.DataFrame, prediction: dict, sa
             f"the paper's 81 or earlier has probability {p['p_convergence_at_most_observed']:.1%}, 81 within "
             f"{obs.convergence_tolerance:g} episodes {p['p_convergence_matches']:.1%}, its 33 actions "
             f"{p['p_final_matches']:.0%}, everything it reports at once {p['p_all_match']:.1%}.")
+    else:
+        lines.append("**Q-learning's numbers alone** are matched by no cell of stage two, so they "
+                     "predict nothing for the accelerated algorithm there.")
+    if moves is not None and len(moves):
+        items = []
+        for k in range(len(moves)):
+            row = dict(zip(moves.columns, moves.iloc[k]))
+            both = f.add(f"moves_{k}_both", int(row["stage two: cells matching both"]),
+                         f"cells matching both algorithms' observations: {row['observations']}")
+            ql = f.add(f"moves_{k}_ql", int(row["stage two: cells matching Q-learning"]),
+                       f"stage-two cells matching Q-learning's: {row['observations']}")
+            by81 = row["predicted: P(it converges by 81)"]
+            by81 = f.add(f"moves_{k}_by81", "-" if pd.isna(by81) else f"{by81:.1%}",
+                         f"predicted P(the accelerated run converges by episode 81): {row['observations']}")
+            items.append(f"{row['observations']}: {ql} cells match Q-learning's numbers, {both} match "
+                         f"both, P(accelerated converges by 81 | Q-learning's) = {by81}")
+        lines.append("**How it moves with the observations:** " + "; ".join(items) + ".")
     if len(saved):
         b = saved.iloc[0]
         lines.append(f"The most consistent cell: {f.add('best_map', b['map'], 'the most consistent cell: its map')} "
                      f"(family {f.add('best_family', b['family'], 'its family')}) under "
                      f"{f.add('best_reading', b['reading'], 'its reading')} (joint likelihood "
-                     f"{f.add('best_l', f'{b.l:.3g}', 'its joint likelihood')}), saved as {b['file']}.")
+                     f"{f.add('best_l', f'{b.l:.3g}', 'its joint likelihood')}; soft score "
+                     f"{f.add('best_soft', f'{b.soft_score:.3g}', 'its soft score')}), saved as {b['file']}.")
     return Verdict("\n\n".join(lines), f.table())
 
 
-def q_learning_likelihoods(runs: pd.DataFrame, obs: Observations, cell=("map", "reading")) -> pd.DataFrame:
+def q_learning_likelihoods(runs: pd.DataFrame, obs: Observations,
+                           cell=("map", "reading", "fail_ends_episode", "max_steps_is_failure")) -> pd.DataFrame:
     """Stage one: per cell, the share of Q-learning's runs matching all its observations (and each
     alone). Q-learning's observations do not depend on the readings that cannot change it, so this
-    ranks maps before the accelerated algorithm's readings are crossed (:func:`candidates`)."""
-    rows = []
+    ranks maps before the accelerated algorithm's readings are crossed (:func:`candidates`), and
+    gives the Q-learning likelihood of every cell that shares the map and the Q-learning readings
+    (:func:`with_stage_one`)."""
+    cell = list(cell)
     ql = runs[runs["algorithm"] == "ql"]
-    for key, group in ql.groupby(list(cell), sort=False):
-        key = key if isinstance(key, tuple) else (key,)
-        matches = observation_matches(group, obs, "ql")
-        rows.append({**dict(zip(cell, key)), "family": group["family"].iloc[0], "n_ql": len(group),
-                     "l_ql": float(matches.all(axis=1).mean()),
-                     **{f"ql_{c}": float(matches[c].mean()) for c in matches.columns}})
+    matches = observation_matches(ql, obs, "ql")
+    matches.columns = [f"ql_{c}" for c in matches.columns]
+    matches["l_ql"] = matches.all(axis=1)
+    grouped = pd.concat([ql[cell + ["family"]], matches.astype(float)], axis=1).groupby(cell, sort=False)
+    table = grouped.mean(numeric_only=True)
+    table["n_ql"] = grouped.size()
+    table["family"] = grouped["family"].first()
+    table = table.reset_index()
+    rows = table[cell + ["family", "n_ql", "l_ql"] + [c for c in table.columns if c.startswith("ql_")]]
+    # readings that cannot change Q-learning share its runs: one cell per map and Q-learning readings
+    keys = [k for k in QL_KEYS if k in cell]
+    return rows.drop_duplicates(keys).reset_index(drop=True)
+
+
+QL_KEYS = ("map", "fail_ends_episode", "max_steps_is_failure")  # what Q-learning's runs depend on here
+
+
+def weighted_marginals(cells: pd.DataFrame, columns) -> pd.DataFrame:
+    """Per value of each of ``columns``: the prior mass, and the mass given Q-learning's observations
+    alone (weights prior x l_ql), the accelerated algorithm's alone (prior x l_aql) and all of them
+    (prior x l); a weighting whose likelihood is 0 everywhere gives 0."""
+    parts = []
+    for name, likelihood in (("ql", "l_ql"), ("aql", "l_aql"), ("all", "l")):
+        weighted = posterior(cells, likelihood)
+        table = all_marginals(weighted, columns).rename(columns={"posterior": f"given_{name}"})
+        parts.append(table if not parts else table[[f"given_{name}"]])
+    return pd.concat(parts, axis=1)
+
+
+def with_stage_one(cells: pd.DataFrame, stage_one: pd.DataFrame) -> pd.DataFrame:
+    """``cells`` (stage two: every reading, few seeds) with the Q-learning likelihood and shares of
+    stage one (more seeds) where stage one has the cell's map and Q-learning readings, and the
+    joint likelihood ``l`` again; ``ql_source`` says which study each came from."""
+    ql_columns = [c for c in stage_one.columns if c.startswith("ql_")] + ["l_ql", "n_ql"]
+    one = stage_one.drop_duplicates(list(QL_KEYS))[list(QL_KEYS) + ql_columns]
+    out = cells.merge(one, on=list(QL_KEYS), how="left", suffixes=("", "_stage_one"))
+    found = out["l_ql_stage_one"].notna()
+    for column in ql_columns:
+        out[column] = out[f"{column}_stage_one"].where(found, out[column])
+    out = out.drop(columns=[f"{c}_stage_one" for c in ql_columns])
+    out["ql_source"] = found.map({True: "stage one", False: "stage two"})
+    out["l"] = out["l_ql"] * out["l_aql"]
+    return out
+
+
+def sensitivity(stage_one_runs: pd.DataFrame, stage_two_runs: pd.DataFrame, cell, variants: dict) -> pd.DataFrame:
+    """How the answer moves with the observations: for each named :class:`Observations`, the cells
+    matching Q-learning's, the accelerated algorithm's and both, and what Q-learning's observations
+    alone predict for the accelerated algorithm."""
+    rows = []
+    for name, obs in variants.items():
+        stage_one = q_learning_likelihoods(stage_one_runs, obs)
+        cells = with_stage_one(likelihoods(stage_two_runs, obs, cell), stage_one)
+        cells = cells[cells["map"] != "fig3_reconstruction"]
+        prediction = predictive(stage_two_runs, posterior(cells, likelihood="l_ql"), cell, obs)
+        rows.append({
+            "observations": name,
+            "stage one: (map, Q-learning reading) cells matching Q-learning": int((stage_one["l_ql"] > 0).sum()),
+            "stage one: maps": int(stage_one.loc[stage_one["l_ql"] > 0, "map"].nunique()),
+            "stage two: cells matching Q-learning": int((cells["l_ql"] > 0).sum()),
+            "stage two: cells matching the accelerated algorithm": int((cells["l_aql"] > 0).sum()),
+            "stage two: cells matching both": int((cells["l"] > 0).sum()),
+            "predicted: P(accelerated converges)": prediction.get("p_converges", np.nan),
+            "predicted: P(its convergence matches 81)": prediction.get("p_convergence_matches", np.nan),
+            "predicted: P(it converges by 81)": prediction.get("p_convergence_at_most_observed", np.nan),
+            "predicted: P(its final length matches 33)": prediction.get("p_final_matches", np.nan),
+            "predicted: P(all of its numbers match)": prediction.get("p_all_match", np.nan),
+        })
     return pd.DataFrame(rows)
 
 

@@ -18,18 +18,19 @@ def plot_statistics(runs: pd.DataFrame, table: pd.DataFrame, paper: dict) -> plt
     for ax, world in zip(axes[0], worlds):
         group = runs[runs["world"] == world]
         episodes = int(group["episodes"].iloc[0])
-        bins = np.arange(0, episodes + 41, 20)
+        never = episodes + 60
+        bins = np.append(np.arange(0, episodes + 1, 20), [never - 10, never + 10])
         row = table[table["world"] == world].iloc[0]
         for algorithm, style in ALGORITHM_STYLE.items():
             conv = convergence_or_never(group[group["algorithm"] == algorithm])
-            conv = np.where(conv > episodes, episodes + 20, conv)
+            conv = np.where(conv > episodes, never, conv)
             ax.hist(conv, bins=bins, histtype="step", linewidth=1.8, color=style["color"],
                     linestyle=style["linestyle"], label=style["label"])
             if not np.isnan(row[f"{algorithm}_median"]):
                 ax.axvspan(row[f"{algorithm}_ci_low"], row[f"{algorithm}_ci_high"], color=style["color"], alpha=0.25)
             ax.axvline(paper[algorithm]["convergence_episode"], color=style["color"],
                        linestyle=style["linestyle"], linewidth=0.9)
-        ax.set_xticks(list(range(0, episodes + 1, 100)) + [episodes + 30])
+        ax.set_xticks(list(range(0, episodes + 1, 100)) + [never])
         ax.set_xticklabels([str(t) for t in range(0, episodes + 1, 100)] + ["never"])
         ax.set_xlabel("convergence episode (METHOD.md #12)")
         ax.set_ylabel("runs")
