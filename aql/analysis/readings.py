@@ -121,7 +121,7 @@ def levels_alt(effects: pd.DataFrame) -> str:
             "of the factorial on the reconstruction. " + "; ".join(parts) + ".")
 
 
-def verdict(alone, effects, versus, by_reading, paper, n_seeds):
+def verdict(alone, effects, versus, by_reading, paper, n_seeds, ens_versus=None, cut=None):
     """The readings notebook's verdict, from its numbers: a :class:`aql.analysis.verdicts.Verdict`
     whose facts hold every number the text quotes."""
     from .verdicts import Facts, Verdict
@@ -189,9 +189,47 @@ def verdict(alone, effects, versus, by_reading, paper, n_seeds):
                  "combinations whose accelerated median lies within 30 episodes of the paper's 81")
     lines.append(f"Combinations whose median is within 30 episodes of the paper's "
                  f"{paper['aql']['convergence_episode']}: {near}.")
+    if ens_versus is not None:
+        counts = ens_versus["faster"].value_counts()
+        m = f.add("ensemble_factorial_maps", ens_versus["map"].nunique(), "generated maps in the factorial")
+        c = f.add("ensemble_factorial_cells", len(ens_versus), "their (map, combination) cells")
+        a = f.add("ensemble_factorial_aql_first", int(counts.get("aql", 0)), "cells where the accelerated algorithm converges first")
+        q = f.add("ensemble_factorial_ql_first", int(counts.get("ql", 0)), "cells where Q-learning converges first")
+        lines.append(f"**Jointly, on {m} generated maps** (those where Q-learning comes closest to the "
+                     f"paper's numbers): the accelerated algorithm converges first in {a} of {c} cells, "
+                     f"Q-learning in {q}.")
+    if cut is not None and len(cut):
+        total = f.add("cut_runs", int(cut["runs"].sum()), "reconstruction runs in both factorials")
+        diff = f.add("cut_different", int(cut["different"].sum()), "of them ending differently with the 10,000-step cut")
+        lines.append(f"That factorial cuts a training episode at 10,000 steps instead of 100,000: on the "
+                     f"reconstruction, {diff} of {total} runs end differently for it (the table above "
+                     "says by how much), so its numbers are those of a different safety limit, not the "
+                     "same runs.")
     items = []
     for k, (reading, r) in enumerate(by_reading.set_index("reading").iterrows()):
         items.append(f"{reading} {f.add(f'ensemble_{k}', f'{r.share_aql_first:.0%}', f'share of the 240 generated maps where the accelerated algorithm converges first: {reading}')}")
     lines.append("**On the 240 generated maps**, the share of maps on which the accelerated algorithm "
                  "converges first, by reading: " + "; ".join(items) + ".")
     return Verdict("\n\n".join(lines), f.table())
+
+
+def safety_cut_check(full: pd.DataFrame, cut: pd.DataFrame, factors, map_name: str = "fig3_reconstruction") -> pd.DataFrame:
+    """The same runs (map, algorithm, readings, seed) with the safety limit of #9's default at
+    100,000 steps (``full``) and at 10,000 (``cut``): per algorithm, how many runs there are in
+    both, how many end differently (convergence episode or final length), and by how much."""
+    keys = ["algorithm", *[f for f in factors if f != "reading"], "max_steps_is_failure", "seed"]
+    a = full[full["map"] == map_name]
+    b = cut[cut["map"] == map_name]
+    both = b.merge(a, on=keys, suffixes=("_cut", "_full"))
+    rows = []
+    for algorithm, group in both.groupby("algorithm", sort=False):
+        c, f = group["convergence_stable_cut"], group["convergence_stable_full"]
+        same = (((c == f) | (c.isna() & f.isna()))
+                & (group["final_greedy_steps_cut"] == group["final_greedy_steps_full"]))
+        shift = (c - f).abs().dropna()
+        rows.append({"algorithm": algorithm, "runs": len(group), "different": int((~same).sum()),
+                     "share_different": float((~same).mean()),
+                     "median_shift_where_both_converge": float(shift[shift > 0].median()) if (shift > 0).any() else 0.0,
+                     "converging_in_one_only": int((c.isna() ^ f.isna()).sum()),
+                     "runs_truncated_by_the_cut": int((group["truncated_episodes_cut"] > 0).sum())})
+    return pd.DataFrame(rows)
