@@ -65,7 +65,7 @@ def test_a_table_cut_inside_a_number_is_refused(table, tmp_path, capsys):
     lines = table.read_text().splitlines()
     header = lines[0].split(",")
     last = lines[-1].split(",")
-    column = header.index("updates_67_1")
+    column = header.index("greedy_steps")
     last = last[: column + 1]
     last[column] = last[column][:1]
     path = copy_with(table, tmp_path, "\n".join(lines[:-1] + [",".join(last)]) + "\n")
@@ -257,5 +257,7 @@ def test_ctrl_c_while_the_modules_load_is_one_line():
     _, err = process.communicate(timeout=60)
     lines = [l for l in err.splitlines() if not l.startswith("import time:")]
     assert "Traceback" not in err
-    assert process.returncode in (130, 2), err  # 2 if the imports had already finished
+    # 2 if the imports had already finished; -SIGINT if the signal came while the interpreter
+    # was exiting after the error line (Python then ends by the signal, as a shell expects)
+    assert process.returncode in (130, 2, -signal.SIGINT), err
     assert lines and lines[-1].startswith("aql:"), lines

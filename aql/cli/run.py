@@ -120,19 +120,26 @@ def write_table(sweep, out: Path) -> int:
     import pyarrow.parquet as pq
 
     temporary = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    writer, rows = None, 0
+    writer, sink, rows = None, None, 0
     try:
         for _, table in sweep.episode_tables():
-            if writer is None:
-                writer = (pacsv.CSVWriter(temporary, table.schema,
-                                          write_options=pacsv.WriteOptions(quoting_style="none"))
-                          if out.suffix == ".csv"
-                          else pq.ParquetWriter(temporary, table.schema, compression="zstd"))
+            if writer is None and out.suffix == ".csv":
+                # the header plain, as every other table of the project (pyarrow quotes it)
+                temporary.write_text(",".join(table.schema.names) + "\n")
+                sink = open(temporary, "ab")
+                writer = pacsv.CSVWriter(sink, table.schema, write_options=pacsv.WriteOptions(
+                    include_header=False, quoting_style="none"))
+            elif writer is None:
+                writer = pq.ParquetWriter(temporary, table.schema, compression="zstd")
             writer.write_table(table)
             rows += table.num_rows
         writer.close()
+        if sink is not None:
+            sink.close()
         os.replace(temporary, out)
     finally:
+        if sink is not None:
+            sink.close()
         temporary.unlink(missing_ok=True)
     return rows
 

@@ -259,15 +259,21 @@ def run_seeds(
 
     config = config if config is not None else Config()
     grid = grid if grid is not None else load_map()
-    seeds = [int(s) for s in seeds]
-    if not seeds:
-        raise ConfigError("no seeds to run")
     algorithms = [algorithm] if isinstance(algorithm, str) else list(dict.fromkeys(algorithm))
     tracked_pairs = resolve_tracked(tracked_pairs, grid.n_states)
     tracked_indices(tracked_pairs, grid.n_states, grid.source)  # fail now, not in a worker
     columns = len(EPISODE_ARRAYS) + 2 * len(tracked_pairs)
-    check_memory(len(algorithms) * len(seeds) * config.episodes * (columns + 3) * 8 * 2,
-                 f"{len(seeds)} seeds x {len(algorithms)} algorithms x {config.episodes} episodes")
+
+    def check(n_seeds: int) -> None:
+        check_memory(len(algorithms) * n_seeds * config.episodes * (columns + 3) * 8 * 2,
+                     f"{n_seeds} seeds x {len(algorithms)} algorithms x {config.episodes} episodes")
+
+    if hasattr(seeds, "__len__"):  # a range of 10**9 seeds is refused before it is listed
+        check(len(seeds))
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ConfigError("no seeds to run")
+    check(len(seeds))
     spec = make_spec([grid], algorithms, seeds, config, root_seed, tuple(EPISODE_ARRAYS),
                      tracked_pairs, chunk_size)
     sweep = run_sweep(spec, checkpoint_dir, workers, progress=progress)
