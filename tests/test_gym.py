@@ -34,8 +34,8 @@ LEFT, DOWN, RIGHT, UP = 0, 1, 2, 3
 CW_UP, CW_RIGHT, CW_DOWN, CW_LEFT = 0, 1, 2, 3
 COMPARED = ("train_steps", "train_fails", "outcome", "tau", "greedy_steps", "greedy_end",
             "greedy_sum_q_normal", "greedy_sum_q_total", "greedy_success", "greedy_mean_steps",
-            "tracked_q", "tracked_updates", "q_normal", "p_fail", "q_fail", "updates",
-            "final_path")
+            "tracked_q", "tracked_updates", "new_pairs", "new_states", "fails_foreseen",
+            "fails_feared", "q_normal", "p_fail", "q_fail", "updates", "visits", "final_path")
 GOAL, FAIL, TRUNCATED = 0, 1, 2  # aql.learners.protocol.OUTCOMES
 
 
@@ -504,6 +504,27 @@ def test_plain_on_an_env_without_a_table():
                         deterministic=True)
         assert_same_records(compiled, plain)
     assert plain.q_normal[3, 1] == pytest.approx(100.0 * (1 - 0.1 ** plain.updates[3, 1]))
+
+
+@pytest.mark.parametrize("resets", [True, False])
+def test_plain_equals_compiled_on_failures_inside_an_episode(resets):
+    """METHOD.md #23 either way, on CliffWalking, whose cliff leaves the agent in its episode."""
+    cliff = cliff_walking_world()
+    config = cliff.config(Config(episodes=6)).replace(fail_resets_trace=resets)
+    for algorithm in ("ql", "aql"):
+        compiled = aql.run(algorithm, 1, config, world=cliff.world)
+        plain = run_env(algorithm, cliff.env, 1, config, is_failure=cliff.is_failure,
+                        deterministic=True)
+        assert compiled.train_fails.sum() > compiled.outcome.size  # episodes with two or more
+        assert compiled.new_pairs.sum() > 0
+        assert_same_records(compiled, plain)
+    assert compiled.fails_foreseen.sum() > 0  # the accelerated agent fell where it had blamed
+
+
+def test_plain_refuses_a_return_to_start_it_cannot_make(lake4):
+    config = Config(episodes=3, fail_ends_episode=False, fail_returns_to_start=True)
+    with pytest.raises(aql.ConfigError, match="fail_returns_to_start"):
+        run_env("aql", lake4.env, 0, config, is_failure=lake4.is_failure)
 
 
 def test_plain_without_deterministic_runs_greedy_loops_to_the_cap(lake4):

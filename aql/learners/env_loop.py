@@ -106,6 +106,8 @@ class Learner:
     log_survival: np.ndarray  # ln(1 - pF), to follow tau in eq. (2)
     tau_blamed: np.ndarray
     updates: np.ndarray
+    visits: np.ndarray  # times each pair was taken in training
+    state_seen: np.ndarray  # states left at least once in training
     valid: np.ndarray
     trace_states: np.ndarray  # ring of the last 2c + 1 pairs
     trace_actions: np.ndarray
@@ -122,6 +124,8 @@ class Learner:
             log_survival=np.zeros((n_states, n_actions)),
             tau_blamed=np.ones((n_states, n_actions)),
             updates=np.zeros((n_states, n_actions), dtype=np.int64),
+            visits=np.zeros((n_states, n_actions), dtype=np.int64),
+            state_seen=np.zeros(n_states, dtype=np.bool_),
             valid=np.ones((n_states, n_actions), dtype=np.bool_),
             trace_states=np.zeros(ring, dtype=np.int64),
             trace_actions=np.zeros(ring, dtype=np.int64),
@@ -184,8 +188,12 @@ def blame(learner: Learner, m: int, tau: float, st: Settings) -> None:
 
 
 def training_episode(env, learner: Learner, st: Settings, tau: float, rng,
-                     is_failure: FailureRule) -> tuple[int, int, int]:
-    """One training episode, as run_protocol's: ``(steps, failures, outcome)``."""
+                     is_failure: FailureRule, counts: np.ndarray) -> tuple[int, int, int]:
+    """One training episode, as run_protocol's: ``(steps, failures, outcome)``.
+
+    ``counts`` receives the episode's new pairs, new states, fails foreseen
+    (pF > 0 already) and fails feared (QN < 0 already), as run_protocol counts them.
+    """
     ring = learner.trace_states.shape[0]
     s = reset_env(env, learner)
     m = 0  # pairs since the episode began (or since the last failure)
@@ -208,6 +216,15 @@ def training_episode(env, learner: Learner, st: Settings, tau: float, rng,
                 "use fail_ends_episode=True for this environment")
         steps += 1
         m += 1
+        if learner.visits[s, a] == 0:
+            counts[0] += 1
+            if not learner.state_seen[s]:
+                learner.state_seen[s] = True
+                counts[1] += 1
+        learner.visits[s, a] += 1
+        if fail:
+            counts[2] += learner.p_fail[s, a] > 0.0
+            counts[3] += learner.q_normal[s, a] < 0.0
         position = position + 1 if position + 1 < ring else 0
         learner.trace_states[position] = s
         learner.trace_actions[position] = a
@@ -228,8 +245,9 @@ def training_episode(env, learner: Learner, st: Settings, tau: float, rng,
             fails += 1
             if st.fail_ends_episode:
                 return steps, fails, FAIL
-            m = 0  # the agent stays in the episode: a new trace begins
-            position = -1
+            if st.fail_resets_trace:  # the agent stays in the episode: a new trace (#23)
+                m = 0
+                position = -1
         if steps >= st.max_steps or truncated:
             if not st.max_steps_is_failure:
                 return steps, fails, TRUNCATED
@@ -318,6 +336,10 @@ def run_env(algorithm: str, env, seed: int, config: Config | None = None, *,
     if not callable(is_failure):
         raise ConfigError("is_failure must be a function "
                           "(state, action, next_state, reward, terminated) -> bool")
+    if config.fail_returns_to_start and not config.fail_ends_episode:
+        raise ConfigError("fail_returns_to_start moves the agent back to S inside an episode, "
+                          "which an environment cannot be told to do; leave it False (the "
+                          "environment decides where a failure leaves the agent)")
     n_states, n_actions = discrete_sizes(env)
     tracked_pairs = resolve_tracked(tracked_pairs, n_states)
     tracked_states, tracked_actions = tracked_indices(tracked_pairs, n_states,
@@ -341,6 +363,7 @@ def run_env(algorithm: str, env, seed: int, config: Config | None = None, *,
     greedy_mean_steps = np.zeros(n_episodes)
     tracked_q = np.zeros((n_episodes, len(tracked_pairs)))
     tracked_updates = np.zeros((n_episodes, len(tracked_pairs)), dtype=np.int64)
+    counts = np.zeros((n_episodes, 4), dtype=np.int64)  # new pairs, new states, foreseen, feared
     path: list[int] = []
 
     reset_env(target, learner, seed=env_seed(seed, root_seed))
@@ -354,7 +377,8 @@ def run_env(algorithm: str, env, seed: int, config: Config | None = None, *,
                            learner.tau_blamed, tau, st.q_fail_frozen)
         elif tau != tau_before and not st.q_fail_frozen:
             np.multiply(learner.log_survival, tau, learner.q_fail)  # eq. (2) at the new tau
-        steps, fails, ended = training_episode(target, learner, st, tau, rng, is_failure)
+        steps, fails, ended = training_episode(target, learner, st, tau, rng, is_failure,
+                                               counts[episode - 1])
         train_steps[episode - 1] = steps
         train_fails[episode - 1] = fails
         outcome[episode - 1] = ended
@@ -388,7 +412,8 @@ def run_env(algorithm: str, env, seed: int, config: Config | None = None, *,
     return RunRecord(
         algorithm, int(seed), int(root_seed), config, tracked_pairs, train_steps, train_fails,
         outcome, taus, greedy_steps, greedy_end, greedy_sum_normal, greedy_sum_total,
-        greedy_success, greedy_mean_steps, tracked_q, tracked_updates, learner.q_normal,
-        learner.p_fail, learner.q_fail, learner.updates, np.array(path, dtype=np.int64), None,
-        False,
+        greedy_success, greedy_mean_steps, tracked_q, tracked_updates,
+        counts[:, 0].copy(), counts[:, 1].copy(), counts[:, 2].copy(), counts[:, 3].copy(),
+        learner.q_normal, learner.p_fail, learner.q_fail, learner.updates, learner.visits,
+        np.array(path, dtype=np.int64), None, False,
     )
