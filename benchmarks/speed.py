@@ -351,8 +351,13 @@ def section_c(grid, episode_counts, sizes, seeds, repeats: int) -> None:
         for algorithm in ALGORITHMS:
             contest = Contest(algorithm, grid, config, seeds, with_run=False).measure(repeats)
             c_time, call_time = contest.per_run("c"), contest.per_run("call")
+            per_step = call_time / contest.steps * 1e9
             cells.append(f"{c_time * 1e3:9.2f} {call_time * 1e3:9.2f} {call_time / c_time:6.2f} "
-                         f"{call_time / contest.steps * 1e9:8.1f}")
+                         f"{per_step:8.1f}")
+            name = {"ql": "Q-learning", "aql": "accelerated Q-learning"}[algorithm]
+            record(f"cost of one run, {label}", algorithm, call_time * 1e3, "ms",
+                   f"{name}: {call_time * 1e3:.1f} ms per run ({contest.steps:,.0f} training "
+                   f"steps, {per_step:.0f} ns each; {call_time / c_time:.2f}x the C loop's time)")
         print(f"   {label:28} {cells[0]}   {cells[1]}")
 
     for episodes in episode_counts:
@@ -390,6 +395,10 @@ def section_d(grid, n_seeds: int) -> None:
         estimate = experiment.run_bytes(config, n_states)
         print(f"   (aql.runs.experiment.run_bytes, the estimate aql checks memory with: "
               f"{estimate / 1024:.0f} KiB)")
+    record("memory per run", "ql", (returned + working) / 1024, "KiB",
+           f"{returned / 1024:.0f} KiB returned in a run's record (tables, per-episode records, "
+           f"path) and {working / 1024:.0f} KiB of working arrays, reconstruction, "
+           f"{config.episodes} episodes")
     code = textwrap.dedent(f"""
         import os, resource
         import aql
