@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 SEEDS ?= 0-999
 STORE ?= build/sweeps
 
-.PHONY: reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic
+.PHONY: reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic study-statistics
 
 $(STAMP): environment.txt requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,7 +32,7 @@ benchmark: $(STAMP)
 ## The studies too large for make reproduce. Each runs its spec (data/sweeps/NAME.yaml) into a
 ## resumable store ($(STORE)/NAME) and writes the per-run table the notebooks read,
 ## data/sweeps/NAME.parquet. Interrupted, the same command goes on where it stopped.
-studies: study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic
+studies: study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic study-statistics
 
 study-map-ensemble: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/map_ensemble.yaml --out $(STORE)/map_ensemble --table data/sweeps/map_ensemble.parquet
@@ -52,6 +52,11 @@ study-stochastic: $(STAMP)
 	$(PY) -m aql.analysis.stochastic curves $(STORE)/stochastic data/sweeps/stochastic_curves.parquet
 	$(PY) -m aql.analysis.stochastic measures $(STORE)/stochastic data/sweeps/stochastic_measures.parquet
 	$(PY) -m aql.analysis.stochastic examples $(STORE)/stochastic data/sweeps/stochastic_examples.parquet --map fig3_reconstruction
+
+## The statistics notebook's worlds, 1,000 seeds each (data/sweeps/statistics.parquet): they follow the
+## readings notebook's factorial and the inference's most consistent cells, so run this after those.
+study-statistics: $(STAMP)
+	$(PY) -m aql.analysis.statistics study --table data/sweeps/statistics.parquet --store $(STORE)
 
 ## Regenerate requirements.lock: environment.txt into a fresh venv (build/lock-venv), then pip freeze.
 lock:

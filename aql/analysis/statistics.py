@@ -8,6 +8,11 @@ differences are defined for every run.
 
 from __future__ import annotations
 
+import argparse
+import json
+import sys
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -110,6 +115,89 @@ def worlds(factorial_cells, consistent, n_consistent: int) -> list[dict]:
     return found
 
 
+class StudyMismatch(ValueError):
+    """A committed study table run for other worlds, seeds or root seed than those asked for."""
+
+
+def world_identity(world: dict) -> dict:
+    """A world as its study's sidecar records it: name, map relative to the repository, options."""
+    from ..paths import ROOT
+
+    path = Path(world["map"]).resolve()
+    try:
+        map_name = str(path.relative_to(ROOT))
+    except ValueError:
+        map_name = str(path)
+    return {"name": world["name"], "map": map_name, "options": world["options"]}
+
+
+def run_worlds(worlds: list[dict], n_seeds: int, root_seed: int, store_root: Path,
+               progress=None) -> pd.DataFrame:
+    """Both algorithms on each world, seeds 0 .. n_seeds - 1, through the sweep engine (one
+    resumable store per world under ``store_root``): one row per run, with a column ``world``.
+    ``progress(label)`` gives each world's progress callback."""
+    from ..runs.engine import run_sweep
+    from ..runs.spec import make_spec
+    from ..world.grid import load_map
+
+    tables = []
+    for world in worlds:
+        spec = make_spec([load_map(world["map"])], ["ql", "aql"], range(n_seeds),
+                         root_seed=root_seed, readings=[(world["name"], world["options"])],
+                         batch_seeds=100)
+        sweep = run_sweep(spec, Path(store_root) / f"statistics-{world['key']}-{root_seed}-{n_seeds}",
+                          jobs=2, progress=progress(f"statistics, {world['name']}") if progress else None)
+        tables.append(sweep.table().assign(world=world["name"]))
+    return pd.concat(tables, ignore_index=True)
+
+
+def write_study(path: Path, worlds: list[dict], n_seeds: int, root_seed: int,
+                store_root: Path, progress=None) -> pd.DataFrame:
+    """:func:`run_worlds`, written to ``path`` (Parquet) with a sidecar naming the worlds."""
+    from ..provenance import write_sidecar
+
+    runs = run_worlds(worlds, n_seeds, root_seed, store_root, progress)
+    path = Path(path)
+    temporary = path.with_name(f".{path.name}.tmp")
+    runs.to_parquet(temporary, index=False, compression="zstd")
+    temporary.replace(path)
+    from ..runs.spec import code_fingerprint
+
+    write_sidecar(path, {"spec": "statistics", "runs": len(runs), "n_seeds": n_seeds,
+                         "result_code_fingerprint": code_fingerprint(),
+                         "root_seed": root_seed, "worlds": [world_identity(w) for w in worlds],
+                         "make": "make study-statistics"})
+    return runs
+
+
+def read_study(path: Path, worlds: list[dict], n_seeds: int, root_seed: int) -> pd.DataFrame:
+    """The committed study table at ``path``, after checking that its sidecar records exactly
+    these worlds, seeds and root seed and that it holds every run of them (StudyMismatch if not:
+    rerun ``make study-statistics``, or compute here with an empty ``runs_table``)."""
+    path = Path(path)
+    sidecar = path.with_suffix(".json")
+    if not path.exists() or not sidecar.exists():
+        raise StudyMismatch(f"{path}: no such study table with its sidecar; run make study-statistics "
+                            "or set runs_table to '' to run the worlds here")
+    recorded = json.loads(sidecar.read_text())["parameters"]
+    asked = {"n_seeds": n_seeds, "root_seed": root_seed,
+             "worlds": [world_identity(w) for w in worlds]}
+    for key, value in asked.items():
+        if json.loads(json.dumps(value)) != recorded.get(key):
+            raise StudyMismatch(
+                f"{path} was run for {key} = {recorded.get(key)!r}, not {value!r}; rerun make "
+                "study-statistics (the worlds follow the readings notebook and the inference), or "
+                "set runs_table to '' to run them here")
+    runs = pd.read_parquet(path)
+    counts = runs.groupby(["world", "algorithm"]).size()
+    for world in worlds:
+        for algorithm in ("ql", "aql"):
+            if counts.get((world["name"], algorithm), 0) != n_seeds:
+                raise StudyMismatch(f"{path}: {world['name']}, {algorithm}: "
+                                    f"{counts.get((world['name'], algorithm), 0)} runs, not {n_seeds}")
+    return runs
+
+
 def _plain(value):
     if isinstance(value, (np.bool_, bool)):
         return bool(value)
@@ -196,3 +284,44 @@ def verdict(table: pd.DataFrame, paper: dict, n_seeds: int):
             f"(independent runs; {fact('p_margin_same_seed', r.p_margin_same_seed, 'P(margin) on the same seed', '{:.1%}')} "
             "on the same seed).")
     return Verdict("\n\n".join(lines), f.table())
+
+
+def main(argv=None) -> int:
+    """``python -m aql.analysis.statistics study``: the statistics notebook's worlds, run and
+    written to the committed table the notebook reads (``make study-statistics``)."""
+    from ..paths import MAPS_DIR, ROOT, STORE_DIR, SWEEPS_DIR
+    from .inference import consistent_readings
+
+    parser = argparse.ArgumentParser(prog="python -m aql.analysis.statistics",
+                                     description="the statistics notebook's study")
+    commands = parser.add_subparsers(dest="command", required=True)
+    study = commands.add_parser("study", help="run the worlds and write their per-run table")
+    study.add_argument("--table", type=Path, default=SWEEPS_DIR / "statistics.parquet")
+    study.add_argument("--store", type=Path, default=STORE_DIR, help="where the runs are kept")
+    study.add_argument("--n-seeds", type=int, default=1000)
+    study.add_argument("--root-seed", type=int, default=2008)
+    study.add_argument("--consistent", type=int, default=1,
+                       help="how many of the inference's most consistent cells")
+    study.add_argument("--factorial-cells", type=Path,
+                       default=ROOT / "data" / "readings_factorial_cells.csv")
+    args = parser.parse_args(argv)
+    if args.n_seeds < 10 or args.root_seed < 0 or not 0 <= args.consistent <= 10:
+        parser.error("--n-seeds must be >= 10, --root-seed >= 0, --consistent in 0..10")
+    if args.table.suffix != ".parquet":
+        parser.error(f"--table {args.table}: expected a .parquet file")
+    chosen = worlds(args.factorial_cells, consistent_readings(MAPS_DIR / "consistent"),
+                    args.consistent)
+
+    def progress(label):
+        def report(done, total):
+            print(f"{label}: {done}/{total} runs", file=sys.stderr)
+        return report
+
+    runs = write_study(args.table, chosen, args.n_seeds, args.root_seed, args.store, progress)
+    print(f"statistics study: {len(runs)} runs on {len(chosen)} worlds -> {args.table}",
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

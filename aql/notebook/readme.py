@@ -89,7 +89,7 @@ def claims_table() -> str:
 
 
 def studies() -> str:
-    rows = ["| study (spec in data/sweeps/) | runs | committed table | make target |", "|---|---|---|---|"]
+    rows = ["| study (its spec, or the command that derives it) | runs | committed table | make target |", "|---|---|---|---|"]
     for sidecar in sorted(SWEEPS_DIR.glob("*.json")):
         meta = json.loads(sidecar.read_text())
         table = sidecar.with_suffix(".parquet")
@@ -97,7 +97,10 @@ def studies() -> str:
             continue
         size = table.stat().st_size / 2**20
         name = meta["parameters"]["spec"]
-        rows.append(f"| [{name}](data/sweeps/{meta['parameters']['spec_file']}) | "
+        spec_file = meta["parameters"].get("spec_file")
+        label = (f"[{name}](data/sweeps/{spec_file})" if spec_file
+                 else f"{name} (worlds read from the data: `python -m aql.analysis.{name} study`)")
+        rows.append(f"| {label} | "
                     f"{meta['parameters']['runs']:,} | data/sweeps/{table.name} ({size:.1f} MB) | "
                     f"`make study-{name.replace('_', '-')}` |")
     return "\n".join(rows)
