@@ -382,9 +382,9 @@ def run_arrays_bytes(record, config: Config, n_states: int, n_actions: int) -> t
 
 def section_d(grid, n_seeds: int) -> None:
     config = Config()
-    record = aql.run("ql", 0, config, grid)
-    n_states, n_actions = record.q_normal.shape
-    returned, working = run_arrays_bytes(record, config, n_states, n_actions)
+    one = aql.run("ql", 0, config, grid)
+    n_states, n_actions = one.q_normal.shape
+    returned, working = run_arrays_bytes(one, config, n_states, n_actions)
     print(f"\nd. memory per run (reconstruction, Config(): {config.episodes} episodes, "
           f"{n_states} states x {n_actions} actions)")
     print(f"   arrays a run allocates, from their sizes: {returned / 1024:.0f} KiB returned in its "
