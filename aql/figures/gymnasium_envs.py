@@ -116,6 +116,16 @@ def _tau_floor(ax, episode: int) -> None:
                 xytext=(3, -3), textcoords="offset points", va="top", fontsize=6.5, color="#777777")
 
 
+def _finish(fig: plt.Figure, axes, n: int, legend_height: float) -> plt.Figure:
+    """Blank the panels past the n-th; one legend along the bottom, from the first panel."""
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, legend_height, 1, 1))
+    return fig
+
+
 def plot_learning_curves(lengths: pd.DataFrame, success: pd.DataFrame, panels: list[dict],
                          cap: int, tau_floor_episode: int) -> plt.Figure:
     """One panel per world: the greedy run's length per episode (median over seeds, the band
@@ -148,12 +158,7 @@ def plot_learning_curves(lengths: pd.DataFrame, success: pd.DataFrame, panels: l
         ax.set_xlabel("episode", fontsize=8)
         ax.set_title(panel["title"], fontsize=9, loc="left")
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
-    handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _finish(fig, axes, n, legend_height=0.05)
 
 
 def plot_convergence(converged: pd.DataFrame, panels: list[dict]) -> plt.Figure:
@@ -179,12 +184,7 @@ def plot_convergence(converged: pd.DataFrame, panels: list[dict]) -> plt.Figure:
         ax.tick_params(labelsize=7)
     for row in axes:
         row[0].set_ylabel("share of runs converged by then", fontsize=8)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
-    handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    return fig
+    return _finish(fig, axes, n, legend_height=0.06)
 
 
 def plot_training_failures(fails: pd.DataFrame, panels: list[dict]) -> plt.Figure:
@@ -211,12 +211,7 @@ def plot_training_failures(fails: pd.DataFrame, panels: list[dict]) -> plt.Figur
         ax.set_ylabel("fail moves so far (log scale)", fontsize=8)
         ax.set_title(panel["title"], fontsize=9, loc="left")
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
-    handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    return fig
+    return _finish(fig, axes, n, legend_height=0.06)
 
 
 # --- text alternatives ---------------------------------------------------------------------
