@@ -83,6 +83,13 @@ def small_reference(tmp_path_factory):
     ({"maps": ["no_such_map"]}, r"maps\[0\]: no map file .* and no built-in map 'no_such_map'"),
     ({"maps": [{"glob": "nothing/*.txt"}]}, r"maps\[0\].glob: 'nothing/\*.txt' matches no file"),
     ({"maps": [{"generate": {"count": 0}}]}, r"maps\[0\].generate.count: expected an integer >= 1"),
+    ({"maps": [{"generate": {"count": 3, "only": ["walls_003"]}}]},
+     r"maps\[0\].generate.only: 'walls_003' is not one of the maps this block draws"),
+    ({"maps": [{"generate": {"count": 3, "only": ["walls_001", "walls_001"]}}]},
+     r"maps\[0\].generate.only: a map is named twice"),
+    ({"maps": [{"generate": {"count": 3, "only": "walls_001"}}]},
+     r"maps\[0\].generate.only: expected a non-empty list of map names"),
+    ({"maps": ["fig3_reconstruction", "fig3_reconstruction"]}, r"two maps are named 'fig3_reconstruction' with the same options"),
     ({"record_episodes": ["q_values"]}, r"record_episodes: unknown array 'q_values'"),
     ({"episodes": 10, "options": {"episodes": [5]}}, r"episodes: given twice"),
 ])
@@ -116,6 +123,22 @@ def test_spec_grid_and_shared_tasks():
     assert len(tasks) == 2 * 3 * 3  # readings x (ql, aql False, aql True) x 3 batches of 2 seeds
     ql = [k for p, k in zip(points, keys) if p.algorithm == "ql" and p.reading == "default"]
     assert ql[0] == ql[1]
+
+
+def test_generate_only_keeps_the_named_maps_as_drawn():
+    every = parse_spec(dict(SMALL, maps=[{"generate": {"count": 4, "root_seed": 5, "families": ["walls", "mixed"]}}]))
+    some = parse_spec(dict(SMALL, maps=[{"generate": {"count": 4, "root_seed": 5, "families": ["walls", "mixed"],
+                                                      "only": ["mixed_002", "walls_001"]}}]))
+    assert [s.name for s in some.sources] == ["walls_001", "mixed_002"]  # in the order drawn
+    texts = {s.name: s.text for s in every.sources}
+    assert all(s.text == texts[s.name] for s in some.sources)
+
+
+def test_a_map_may_be_listed_again_under_other_fixed_options():
+    spec = parse_spec(dict(SMALL, maps=[{"map": "fig3_reconstruction", "options": {"fail_ends_episode": True}},
+                                        {"map": "fig3_reconstruction", "options": {"fail_ends_episode": False}}]))
+    configs = {p.config.fail_ends_episode for p in spec.points()}
+    assert configs == {True, False}
 
 
 def test_spec_files_shipped_are_valid():

@@ -9,6 +9,7 @@ A spec (``data/sweeps/*.yaml`` holds the ones behind the notebooks)::
       - ../maps/variant.txt            #   map file, relative to the spec's folder
       - {glob: "generated/*.txt"}      #   every file a glob (relative, sorted) matches
       - {generate: {count: 50, root_seed: 7, families: [walls, mixed]}}  # aql.world.mapgen
+      - {generate: {count: 50, root_seed: 7, only: [walls_003, mixed_041]}}  # just these of them
       - {gym: {id: FrozenLake-v1, kwargs: {map_name: 8x8}}}  # aql.world.external.world_from_spec
       - {map: fig3_reconstruction, options: {greedy_rollouts: 10}}  # any entry may fix options
                                        # for its own runs (they override readings and options)
@@ -250,7 +251,8 @@ def _read_map(path: Path, where: str) -> MapSource:
 
 
 def resolve_maps(entries, base: Path, where: str = "maps") -> list:
-    """The spec's ``maps`` list as world sources, in order; names must be unique."""
+    """The spec's ``maps`` list as world sources, in order; names must be unique, except that
+    one map may be listed again with other fixed ``options`` (its rows then differ in them)."""
     if not isinstance(entries, list) or not entries:
         raise SpecError(f"{where}: expected a non-empty list of maps")
     sources = []
@@ -270,10 +272,12 @@ def resolve_maps(entries, base: Path, where: str = "maps") -> list:
             entry = {k: v for k, v in entry.items() if k != "options"}
         found = _entry_sources(entry, base, here)
         sources += [replace(source, fixed=fixed) for source in found]
-    names = [s.name for s in sources]
-    repeated = sorted({n for n in names if names.count(n) > 1})
+    # a map may appear twice only under different fixed options, so that its rows differ
+    names = [(s.name, s.fixed) for s in sources]
+    repeated = sorted({n for n, f in names if names.count((n, f)) > 1})
     if repeated:
-        raise SpecError(f"{where}: two maps are named {repeated[0]!r}; names must be unique")
+        raise SpecError(f"{where}: two maps are named {repeated[0]!r} with the same options; "
+                        "names must be unique")
     return sources
 
 
@@ -311,9 +315,9 @@ def _entry_sources(entry, base: Path, here: str) -> list:
 def _generated(block, where: str) -> list[MapSource]:
     if not isinstance(block, dict):
         raise SpecError(f"{where}: expected a mapping with count, root_seed and families")
-    unknown = sorted(set(block) - {"count", "root_seed", "families"})
+    unknown = sorted(set(block) - {"count", "root_seed", "families", "only"})
     if unknown:
-        raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: count, root_seed, families)")
+        raise SpecError(f"{where}: unknown key {unknown[0]!r} (known: count, root_seed, families, only)")
     count, root_seed = block.get("count"), block.get("root_seed", 0)
     if not _is_int(count) or count < 1:
         raise SpecError(f"{where}.count: expected an integer >= 1, got {count!r}")
@@ -328,8 +332,31 @@ def _generated(block, where: str) -> list[MapSource]:
         if name not in mapgen.FAMILIES:
             raise SpecError(f"{where}.families: unknown family {name!r} "
                             f"(known: {', '.join(mapgen.FAMILIES)})")
+    only = block.get("only")
+    if only is None:
+        drawn = mapgen.generate(count, root_seed, families)
+    else:
+        drawn = [mapgen.generate_map(family, index, root_seed)
+                 for family, index in _only_maps(only, count, families, f"{where}.only")]
     return [MapSource(f"{g.family}_{g.index:03d}", g.grid.to_text(), g.family, "generated")
-            for g in mapgen.generate(count, root_seed, families)]
+            for g in drawn]
+
+
+def _only_maps(only, count: int, families: list, where: str) -> list[tuple[str, int]]:
+    """``only``: the names (``family_index``, e.g. walls_012) of the generated maps to keep, in
+    the order :func:`aql.world.mapgen.generate` would draw them; each must be one it draws."""
+    if not isinstance(only, list) or not only or not all(isinstance(n, str) for n in only):
+        raise SpecError(f"{where}: expected a non-empty list of map names such as walls_012")
+    order = {f"{family}_{index:03d}": (family, index)
+             for family in families for index in range(count)}
+    unknown = [name for name in only if name not in order]
+    if unknown:
+        raise SpecError(f"{where}: {unknown[0]!r} is not one of the maps this block draws "
+                        f"({families[0]}_000 to {families[-1]}_{count - 1:03d})")
+    if len(set(only)) != len(only):
+        raise SpecError(f"{where}: a map is named twice")
+    wanted = set(only)
+    return [pair for name, pair in order.items() if name in wanted]
 
 
 def _gym(block, where: str) -> GymSource:
