@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 SEEDS ?= 0-999
 STORE ?= build/sweeps
 
-.PHONY: reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic study-statistics
+.PHONY: reproduce test benchmark lock clean studies study-inference study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic study-statistics
 
 $(STAMP): environment.txt requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,7 +32,7 @@ benchmark: $(STAMP)
 ## The studies too large for make reproduce. Each runs its spec (data/sweeps/NAME.yaml) into a
 ## resumable store ($(STORE)/NAME) and writes the per-run table the notebooks read,
 ## data/sweeps/NAME.parquet. Interrupted, the same command goes on where it stopped.
-studies: study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic study-statistics
+studies: study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-inference study-stochastic study-statistics
 
 study-map-ensemble: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/map_ensemble.yaml --out $(STORE)/map_ensemble --table data/sweeps/map_ensemble.parquet
@@ -40,12 +40,26 @@ study-map-ensemble: $(STAMP)
 study-factorial-reconstruction: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/factorial_reconstruction.yaml --out $(STORE)/factorial_reconstruction --table data/sweeps/factorial_reconstruction.parquet
 
-## Stage one of the inference picks the generated maps the factorial below is run on: those where
-## some Q-learning reading matches all of Q-learning's observations, with at least 3 of the 4 pairs
-## it "never visited" untouched (all 4 leave a single map).
+## The map ensemble's candidate maps, which the factorial below is run on (the readings notebook
+## reads it): those where some Q-learning reading matches all of Q-learning's observations read as
+## aql.analysis.inference.ENSEMBLE_CANDIDATES (3 of the 4 pairs never visited, literally).
 study-factorial-ensemble: $(STAMP)
-	$(PY) -m aql.analysis.inference candidates data/sweeps/map_ensemble.parquet data/sweeps/map_ensemble.yaml data/sweeps/candidate_maps --never-visited-min 3
+	$(PY) -m aql.analysis.inference candidates data/sweeps/map_ensemble.parquet data/sweeps/map_ensemble.yaml data/sweeps/candidate_maps
 	$(PY) -m aql sweep data/sweeps/factorial_ensemble.yaml --out $(STORE)/factorial_ensemble --table data/sweeps/factorial_ensemble.parquet
+
+## The inference (notebooks/inference.ipynb), in three sweeps that each resume where they stopped.
+## Stage one: Q-learning on 1,000 generated maps under its four readings (#3, #9). Stage two: the
+## accelerated algorithm under #4 x #10 on every (map, #3, #9) cell stage one passes under any
+## observation set. The screen: the full factorial of #4-#8 and #10 on 8 of those maps, whose
+## effects and design check the notebook reads. The specs of the last two are written from stage
+## one's table (deterministically).
+study-inference: $(STAMP)
+	$(PY) -m aql sweep data/sweeps/inference_stage_one.yaml --out $(STORE)/inference_stage_one --table data/sweeps/inference_stage_one.parquet
+	$(PY) -m aql.analysis.inference stage-two data/sweeps/inference_stage_one.parquet data/sweeps/inference_stage_two.yaml
+	$(PY) -m aql sweep data/sweeps/inference_stage_two.yaml --out $(STORE)/inference_stage_two --table data/sweeps/inference_stage_two.parquet
+	$(PY) -m aql.analysis.inference screen data/sweeps/inference_stage_one.parquet data/sweeps/inference_screen.yaml
+	$(PY) -m aql sweep data/sweeps/inference_screen.yaml --out $(STORE)/inference_screen --table data/sweeps/inference_screen.parquet
+	$(PY) -m aql.analysis.inference effects data/sweeps/inference_stage_one.parquet data/sweeps/inference_screen.parquet data/sweeps/inference_screen_effects.csv
 
 study-stochastic: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/stochastic.yaml --out $(STORE)/stochastic --table data/sweeps/stochastic.parquet

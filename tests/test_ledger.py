@@ -58,9 +58,12 @@ def stand_ins() -> dict[str, pd.DataFrame]:
                                 "share_aql_first": 0.5} for r in ENSEMBLE])
     maps = pd.DataFrame([{"map": "walls_000", "avoids_paper_pairs_within_35": True, "enterable_goals": 4},
                          {"map": "walls_001", "avoids_paper_pairs_within_35": False, "enterable_goals": 1}])
-    predictive = pd.DataFrame([{"p_converges": 0.5, "convergence_median": 300.0, "convergence_q05": 250.0,
-                                "convergence_q95": 400.0, "p_convergence_at_most_observed": 0.0,
-                                "p_convergence_matches": 0.0, "p_final_matches": 0.1, "p_all_match": 0.0}])
+    predictive = pd.DataFrame([{"observations": "convergence and length", "reading": "all", "p_converges": 0.9,
+                                "median": 100.0, "p_at_most_81": 0.5, "p_convergence_matches": 0.4,
+                                "p_low": 0.3, "p_high": 0.5, "p_final_33": 0.3},
+                               {"observations": "the text", "reading": "all", "p_converges": 0.5,
+                                "median": 300.0, "p_at_most_81": 0.0, "p_convergence_matches": 0.0,
+                                "p_low": 0.0, "p_high": 0.01, "p_final_33": 0.1}])
     statistics = pd.DataFrame([{"world": "the reconstruction, default readings", "map": "fig3_reconstruction",
                                 "seeds": 100, "ql_converged": 1.0, "ql_median": 343.0, "ql_ci_low": 340.0,
                                 "ql_ci_high": 346.0, "aql_converged": 0.0, "aql_median": float("nan"),

@@ -1870,10 +1870,14 @@ def _aql_cells(src: Sources, column: str, target: float, tolerance: float):
 def _aql_81(src: Sources) -> Entry:
     target, tol = _paper("aql", "convergence_episode"), rule("convergence_tolerance")
     f = src.facts("fig4_learning_curve_verdict")
+    from .inference import DEFAULT_SET
+
     predictive = src.table("inference_predictive")
-    if predictive.empty:
-        raise MissingFactError("data/inference_predictive.csv has no row")
-    p = predictive.iloc[0]
+    chosen = predictive[(predictive["observations"] == DEFAULT_SET) & (predictive["reading"] == "all")] \
+        if {"observations", "reading"} <= set(predictive.columns) else predictive.iloc[:0]
+    if chosen.empty:
+        raise MissingFactError(f"data/inference_predictive.csv has no row for the set {DEFAULT_SET!r}, all readings")
+    p = chosen.iloc[0]
     worlds, within, n, by = _aql_cells(src, "convergence_median", target, tol)
     numbers = (f"accelerated on the reconstruction ({num(f['seeds'])} seeds, Fig. 4): never converges under the default "
                f"readings ({share(f['aql_reach'], f['seeds'])} final greedy runs reach a goal); with QN updated on fail "
@@ -1882,8 +1886,9 @@ def _aql_81(src: Sources) -> Entry:
                f"{share(f['qnof_converged_by_paper_episode'], f['seeds'])} seeds converged by episode {num(target)}; "
                f"factorial combinations whose median lies within {num(tol)} of {num(target)}: {share(within, n)}; "
                "generated maps: " + "; ".join(f"{r} {share(row['sum'], row['size'])}" for r, row in by.iterrows())
-               + f"; the inference's posterior predictive probability that one run matches it: "
-               f"{num(p['p_convergence_matches'], 2)}")
+               + f"; the inference's posterior predictive probability (observation set '{DEFAULT_SET}', every "
+               f"reading alike) that one run converges within {num(tol)} episodes of it, given Q-learning's numbers: "
+               f"{num(p['p_convergence_matches'], 3)} (90% {num(p['p_low'], 3)}-{num(p['p_high'], 3)})")
     return Entry(numbers, over(worlds), f"our median within {num(tol)} episodes of the paper's; "
                  + (split_note(worlds) or ("under no reading, combination or map tried"
                                            if not any(h for _, h in worlds) else "everywhere")))

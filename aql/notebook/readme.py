@@ -102,7 +102,7 @@ def studies() -> str:
                  else f"{name} (worlds read from the data: `python -m aql.analysis.{name} study`)")
         rows.append(f"| {label} | "
                     f"{meta['parameters']['runs']:,} | data/sweeps/{table.name} ({size:.1f} MB) | "
-                    f"`make study-{name.replace('_', '-')}` |")
+                    f"`make study-{'inference' if name.startswith('inference_') else name.replace('_', '-')}` |")
     return "\n".join(rows)
 
 
