@@ -113,10 +113,13 @@ def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> p
     return pd.DataFrame(rows)
 
 
-def headline(seeds: pd.DataFrame, optimum: int = 33) -> pd.DataFrame:
+def headline(seeds: pd.DataFrame, optimum: int = 33, episodes: int = 500) -> pd.DataFrame:
     """Per algorithm: the distribution over seeds of the paper's single-run numbers.
 
-    ``optimum`` is the map's shortest fail-free path (33 on the paper's map).
+    The convergence quantiles are over every seed, a seed that never converges counting as
+    later than any (episode ``episodes + 1``); a quantile beyond ``episodes`` is NaN ("never").
+    ``converged_median`` is over the seeds that converge alone. ``optimum`` is the map's
+    shortest fail-free path (33 on the paper's map).
     """
     import pandas as pd
 
@@ -124,15 +127,18 @@ def headline(seeds: pd.DataFrame, optimum: int = 33) -> pd.DataFrame:
     for algorithm in [a for a in ("ql", "aql") if a in set(seeds["algorithm"])]:
         s = seeds[seeds["algorithm"] == algorithm]
         converged = s["convergence_episode"].dropna()
+        every = s["convergence_episode"].fillna(episodes + 1).to_numpy(dtype=float)
         reached = s[s["reaches_goal"]]
         q = lambda x, p: float(np.percentile(x, p)) if len(x) else float("nan")
+        never = lambda x: float("nan") if x > episodes else x  # noqa: E731
         rows.append({
             "algorithm": algorithm,
             "seeds": len(s),
             "converged": len(converged),
-            "convergence_median": q(converged, 50),
-            "convergence_q1": q(converged, 25),
-            "convergence_q3": q(converged, 75),
+            "convergence_median": never(q(every, 50)),
+            "convergence_q1": never(q(every, 25)),
+            "convergence_q3": never(q(every, 75)),
+            "converged_median": q(converged, 50),
             "final_median": q(reached["final_greedy_steps"], 50),
             "final_q1": q(reached["final_greedy_steps"], 25),
             "final_q3": q(reached["final_greedy_steps"], 75),
@@ -167,13 +173,15 @@ def format_headline(seeds: pd.DataFrame, cap: int = 1000, optimum: int = 33) -> 
 
     table = headline(seeds, optimum)
     fmt = lambda x: "-" if np.isnan(x) else f"{x:.0f}"
-    iqr = lambda lo, hi: "no IQR" if np.isnan(lo) else f"IQR {lo:.0f}-{hi:.0f}"
+    never = lambda x: "never" if np.isnan(x) else f"{x:.0f}"  # noqa: E731
+    iqr = lambda lo, hi: "no IQR" if np.isnan(lo) and np.isnan(hi) else f"IQR {never(lo)}-{never(hi)}"
     lines = []
     for _, r in table.iterrows():
         name = ALGORITHMS[r["algorithm"]]
         lines += [
             f"{name} ({r['algorithm']}), {r['seeds']} seeds",
-            f"  convergence episode: median {fmt(r['convergence_median'])} "
+            f"  convergence episode (a seed that never converges counts as later than any): "
+            f"median {never(r['convergence_median'])} "
             f"[{iqr(r['convergence_q1'], r['convergence_q3'])}], "
             f"{r['converged']}/{r['seeds']} seeds converged to a path    paper: {r['paper_convergence']}",
             f"  final greedy length: median {fmt(r['final_median'])} "

@@ -722,7 +722,9 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
         var_converged = f.add("qnof_converged", int(s_var["convergence_episode"].notna().sum()),
                               "#4 alternative: seeds that converge")
         var_conv = f.add("qnof_convergence_median", h_var["convergence_median"],
-                         "#4 alternative: convergence episode, median")
+                         "#4 alternative: convergence episode, median over every seed (never = later than any)")
+        var_conv_converged = f.add("qnof_converged_median", h_var["converged_median"],
+                                   "#4 alternative: convergence episode, median over the seeds that converge")
         var_final = f.add("qnof_final_median", h_var["final_median"], "#4 alternative: final length, median")
         var_by_paper = f.add("qnof_converged_by_paper_episode",
                              int((s_var["convergence_episode"] <= p_aql_ep).sum()),
@@ -730,9 +732,11 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
         var_none = f.add("qnof_no_path", n_seeds - var_reach, "#4 alternative: seeds with no final greedy path")
         faster = (var_conv < ql_conv) if not _nan(var_conv) else False
         text = (f"**With QN also updated on a fail move (METHOD.md #4 alternative)** {var_reach}/{n_seeds} seeds "
-                f"reach a goal; the {var_converged} that converge do so at median episode {_f0(var_conv)} with a "
-                f"median final length of {_f0(var_final)} actions: {'earlier than' if faster else 'not earlier than'} "
-                f"Q-learning's median {_f0(ql_conv)} (over the seeds that converge, which favours the variant), but "
+                f"reach a goal and {var_converged} converge; over every seed (a seed that never converges counting "
+                f"as later than any) the median convergence episode is {_f0(var_conv) if not _nan(var_conv) else 'never'}, "
+                f"{'earlier than' if faster else 'not earlier than'} Q-learning's median {_f0(ql_conv)} (over the "
+                f"{var_converged} that converge alone: {_f0(var_conv_converged)}, with a median final length of "
+                f"{_f0(var_final)} actions), and "
                 f"{var_by_paper} seeds converge by the paper's episode {p_aql_ep}, and {var_none} end "
                 "with no greedy path at all" + (", where every Q-learning seed has one." if s_ql["reaches_goal"].all()
                                                  else "."))
