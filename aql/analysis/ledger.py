@@ -120,6 +120,7 @@ WRITERS = (
     ("readings", "notebooks/readings.ipynb"),
     ("map_ensemble", "notebooks/map_ensemble.ipynb"),
     ("inference", "notebooks/inference.ipynb"),
+    ("paper_world", "notebooks/paper_world.ipynb"),
     ("statistics", "notebooks/statistics.ipynb"),
     ("stochastic", "notebooks/stochastic.ipynb"),
     ("gymnasium_envs", "notebooks/gymnasium_envs.ipynb"),

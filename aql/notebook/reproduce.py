@@ -41,11 +41,11 @@ KEPT_PAPERMILL_KEYS = ("parameters", "default_parameters")
 
 
 # The order in which the notebooks run: one that reads another's data files comes after it
-# (map_ensemble reads the readings summary; statistics reads the maps inference saves; claims
+# (map_ensemble reads the readings summary; paper_world and statistics read the maps inference saves; claims
 # reads every notebook's data). A notebook missing from the list runs last, by name.
 ORDER = ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
          "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path", "readings", "map_ensemble",
-         "inference", "statistics", "stochastic", "gymnasium_envs", "claims")
+         "inference", "paper_world", "statistics", "stochastic", "gymnasium_envs", "claims")
 
 
 def notebooks() -> list[Path]:
