@@ -384,10 +384,13 @@ def test_sweep_command_writes_the_table(tmp_path, small_reference):
 
 
 def test_a_map_can_fix_options_of_its_own(tmp_path):
-    data = dict(SMALL, maps=["fig3_reconstruction",
+    data = dict(SMALL, maps=[{"map": "fig3_reconstruction", "options": {"greedy_rollouts": 3}},
                              {"map": "fig3_reconstruction", "options": {"greedy_rollouts": 3}}])
-    with pytest.raises(SpecError, match="two maps are named 'fig3_reconstruction'"):
+    with pytest.raises(SpecError, match="two maps are named 'fig3_reconstruction' with the same options"):
         parse_spec(data)
+    twice = parse_spec(dict(SMALL, maps=["fig3_reconstruction",
+                                         {"map": "fig3_reconstruction", "options": {"greedy_rollouts": 3}}]))
+    assert {p.config.greedy_rollouts for p in twice.points()} == {1, 3}  # its rows differ in the option
     path = tmp_path / "other.txt"
     path.write_text("S...G\n.F...\n")
     spec = parse_spec(dict(SMALL, maps=["fig3_reconstruction",
