@@ -23,6 +23,7 @@ What it guarantees:
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import sys
@@ -204,6 +205,7 @@ class Sweep:
     points: list  # [Point]
     keys: list  # [[task key, ...] per point]
     tasks: dict  # key -> Task
+    recompute: bool = True  # False (read as stored): a bad partition is refused, not recomputed
 
     @property
     def parts(self) -> Path:
@@ -227,6 +229,9 @@ class Sweep:
         try:
             return read_partition(self.parts, key, task.seeds, columns)
         except BadPartition as bad:  # damaged after the sweep checked it: compute it again
+            if not self.recompute:
+                raise StoreError(f"{bad}; read as stored, nothing is computed: rerun the sweep "
+                                 "without --as-stored to recompute it") from None
             print(f"aql: {bad}; recomputing", file=sys.stderr)
             compute_task(task, key, str(self.parts), _code_fingerprint())
             return read_partition(self.parts, key, task.seeds, columns)
@@ -321,10 +326,15 @@ def plan(spec: Spec):
 def _manifest(spec: Spec, points, keys) -> dict:
     return {
         "name": spec.name, "spec_file": spec.path, "spec": spec.text, "code": code_fingerprint(),
-        "points": [{"map": p.source.name, "map_sha": p.source.sha, "family": p.source.family,
-                    "reading": p.reading, "options": dict(p.options), "algorithm": p.algorithm,
-                    "tasks": k} for p, k in zip(points, keys)],
+        "points": [_manifest_point(p, k) for p, k in zip(points, keys)],
     }
+
+
+def _manifest_point(point, keys) -> dict:
+    """A grid point as the manifest records it, with its task keys."""
+    return {"map": point.source.name, "map_sha": point.source.sha, "family": point.source.family,
+            "reading": point.reading, "options": dict(point.options), "algorithm": point.algorithm,
+            "tasks": keys}
 
 
 def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None,
@@ -469,30 +479,66 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
 def sweep_as_stored(root: str | Path, spec: Spec) -> Sweep:
     """The sweep of ``spec`` in the store ``root`` with the task keys its manifest recorded, computing
     nothing: the table of the runs as they were computed, even by code that has changed since (each
-    partition is still checked against its key and seeds when read)."""
-    import json
-
+    partition is still checked against its key, seeds and checksums when read, and a bad one is
+    refused by name: nothing is ever recomputed)."""
     root = Path(root)
-    manifest = json.loads((root / "manifest.json").read_text())
-    points, _, tasks_now = plan(spec)
-    recorded = manifest["points"]
+    recorded = read_manifest(root)["points"]
+    points, _, _ = plan(spec)
     if len(recorded) != len(points):
-        raise StoreError(f"{root}: its manifest has {len(recorded)} grid points, the spec {len(points)}")
+        raise StoreError(f"{root}: its manifest has {len(recorded)} grid points, the spec {len(points)}"
+                         " (the store is of another spec)")
     keys, tasks = [], {}
     for point, entry in zip(points, recorded):
-        if (entry["map"], entry["reading"], entry["algorithm"]) != (point.source.name, point.reading, point.algorithm):
-            raise StoreError(f"{root}: its manifest is of another spec (point {entry['map']}, "
-                             f"{entry['reading']}, {entry['algorithm']})")
+        if _recorded_point(entry) != _recorded_point(_manifest_point(point, [])):
+            raise StoreError(f"{root}: its manifest is of another spec (its point {entry.get('map')}, "
+                             f"{entry.get('reading')}, {entry.get('algorithm')}, options "
+                             f"{entry.get('options')} is not the spec's {point.source.name}, "
+                             f"{point.reading}, {point.algorithm}, options {dict(point.options)})")
         batches = spec.tasks_of(point)
         if len(batches) != len(entry["tasks"]):
-            raise StoreError(f"{root}: its manifest's tasks do not match the spec's seeds")
+            raise StoreError(f"{root}: its manifest has {len(entry['tasks'])} tasks for the point "
+                             f"{point.source.name}, {point.reading}, {point.algorithm}; the spec's "
+                             f"{len(spec.seeds)} seeds in batches of {spec.batch_seeds} make "
+                             f"{len(batches)} (other seeds or batch_seeds)")
         keys.append(entry["tasks"])
         for key, task in zip(entry["tasks"], batches):
             tasks.setdefault(key, task)
-    missing = [k for k, t in tasks.items() if not _is_done(root / "parts", k, t)]
-    if missing:
-        raise StoreError(f"{root}: {len(missing)} of {len(tasks)} tasks are not in the store")
-    return Sweep(root, spec, points, keys, tasks)
+    bad = _bad_partitions(root / "parts", tasks)
+    if bad:
+        raise StoreError(f"{len(bad)} of {len(tasks)} tasks cannot be read as stored (nothing is "
+                         f"computed); the first: {bad[0]}")
+    return Sweep(root, spec, points, keys, tasks, recompute=False)
+
+
+def read_manifest(root: Path) -> dict:
+    """A store's manifest; StoreError (one line) if it has none or it is not the engine's JSON."""
+    path = root / "manifest.json"
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(manifest, dict) or not isinstance(manifest.get("points"), list):
+            raise ValueError("no list of points")
+        return manifest
+    except FileNotFoundError:
+        raise StoreError(f"{root}: no manifest.json: not a sweep store") from None
+    except (OSError, ValueError) as error:
+        raise StoreError(f"{path}: not a sweep manifest ({error.__class__.__name__})") from None
+
+
+def _recorded_point(entry: dict) -> tuple:
+    """What identifies a manifest's point, whatever the code: map, reading, options, algorithm."""
+    return (entry.get("map"), entry.get("map_sha"), entry.get("reading"),
+            json.dumps(entry.get("options"), sort_keys=True, default=str), entry.get("algorithm"))
+
+
+def _bad_partitions(parts: Path, tasks: dict) -> list[BadPartition]:
+    """The tasks' partitions that are missing or fail the footer's check."""
+    bad = []
+    for key, task in tasks.items():
+        try:
+            check_partition(parts, key, task.seeds)
+        except BadPartition as error:
+            bad.append(error)
+    return bad
 
 
 def computing_commit(sweep: Sweep) -> tuple[str, str]:

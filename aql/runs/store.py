@@ -11,14 +11,18 @@ config, algorithm, seeds, root seed, what is recorded, and the source of
 the code that computes them), so a partition is valid for exactly one task
 and can be shared by every grid point that maps to it. Each partition is
 written to a temporary file and renamed, so a partition is either whole or
-absent; each carries its task key and seeds in its metadata, and is checked
-against them when read: a truncated file, one written for another task, or
-one whose seeds differ is named and recomputed, never read as good.
+absent; each carries in its metadata its task key, its seeds and a checksum
+of every column's values (:func:`column_checksum`), and is checked against
+them whenever it is read: a truncated file, a flipped byte anywhere (data
+pages, footer, metadata), one written for another task, one whose seeds
+differ, or one without a checksum is a :class:`BadPartition`, named and
+recomputed (or, read as stored, refused), never read as good.
 """
 
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import json
 import os
 import time
@@ -27,6 +31,7 @@ from pathlib import Path
 
 KEY_FIELD = b"aql_task_key"
 SEEDS_FIELD = b"aql_seeds"
+CHECKSUM_FIELD = b"aql_column_sha256"
 
 
 class StoreError(ValueError):
@@ -46,7 +51,8 @@ def part_path(parts: Path, key: str) -> Path:
 
 
 def write_partition(parts: Path, key: str, seeds, table) -> Path:
-    """Write a task's table (a pyarrow Table, one row per seed) atomically under ``parts``."""
+    """Write a task's table (a pyarrow Table, one row per seed) atomically under ``parts``, with
+    its key, seeds and column checksums in its metadata; no temporary file is left if it fails."""
     import pyarrow.parquet as pq
 
     path = part_path(parts, key)
@@ -54,53 +60,138 @@ def write_partition(parts: Path, key: str, seeds, table) -> Path:
     metadata = dict(table.schema.metadata or {})
     metadata[KEY_FIELD] = key.encode()
     metadata[SEEDS_FIELD] = json.dumps([int(s) for s in seeds]).encode()
+    metadata[CHECKSUM_FIELD] = json.dumps(column_checksums(table)).encode()
     table = table.replace_schema_metadata(metadata)
     temporary = path.with_name(f"{path.name}.tmp-{os.getpid()}-{time.monotonic_ns()}")
-    with open(temporary, "wb") as sink:
-        pq.write_table(table, sink, compression="zstd")
-        sink.flush()
-        os.fsync(sink.fileno())
-    os.replace(temporary, path)
+    try:
+        with open(temporary, "wb") as sink:
+            pq.write_table(table, sink, compression="zstd")
+            sink.flush()
+            os.fsync(sink.fileno())
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
     return path
+
+
+def column_checksums(table) -> dict[str, str]:
+    """Every column's :func:`column_checksum`, by name, in the table's order."""
+    return {name: column_checksum(table.column(name)) for name in table.column_names}
+
+
+def column_checksum(column) -> str:
+    """A sha256 of a column's values (a pyarrow Array or ChunkedArray): its nulls, its list
+    lengths and every value, whatever its chunks, so a column read back from Parquet has the
+    checksum it was written with exactly when it holds the same values."""
+    import pyarrow as pa
+
+    digest = hashlib.sha256()
+    if isinstance(column, pa.ChunkedArray):
+        column = column.combine_chunks()
+    _feed(digest, column)
+    return digest.hexdigest()[:32]
+
+
+def _feed(digest, array) -> None:
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    kind = array.type
+    digest.update(f"{len(array)}:{array.null_count};".encode())
+    if array.null_count:
+        digest.update(np.packbits(array.is_null().to_numpy(zero_copy_only=False)).tobytes())
+    if pa.types.is_null(kind):
+        return
+    if pa.types.is_list(kind) or pa.types.is_large_list(kind):
+        lengths = pc.list_value_length(array)
+        if array.null_count:
+            lengths = lengths.fill_null(0)
+        digest.update(b"list;" + lengths.to_numpy(zero_copy_only=False).astype(np.int64).tobytes())
+        _feed(digest, pc.list_flatten(array))
+    elif pa.types.is_integer(kind) or pa.types.is_floating(kind) or pa.types.is_boolean(kind):
+        if array.null_count:
+            array = array.fill_null(False if pa.types.is_boolean(kind) else 0)
+        values = np.ascontiguousarray(array.to_numpy(zero_copy_only=False))
+        digest.update(f"{values.dtype.str};".encode() + values.tobytes())
+    else:  # text, or any other type: its values as JSON
+        digest.update(f"{'text' if pa.types.is_string(kind) else kind};".encode()
+                      + json.dumps(array.to_pylist(), default=repr).encode())
 
 
 def check_partition(parts: Path, key: str, seeds) -> None:
     """Raise :class:`BadPartition` unless the partition of ``key`` exists and its footer says it
-    holds exactly ``seeds`` of that task (a quick check: the data pages are read by :func:`read_partition`)."""
-    import pyarrow as pa
+    holds exactly ``seeds`` of that task, with checksums (a quick check: the data pages and
+    their checksums are read by :func:`read_partition`)."""
     import pyarrow.parquet as pq
 
     path = part_path(parts, key)
-    if not path.exists():
+    if not path.is_file():
         raise BadPartition(path, "missing")
     try:
-        metadata = pq.read_metadata(path)
-    except (OSError, pa.ArrowException) as error:
-        raise BadPartition(path, f"unreadable ({error.__class__.__name__}: truncated or not Parquet)")
-    _check_metadata(path, metadata.metadata or {}, metadata.num_rows, key, seeds)
+        footer = pq.ParquetFile(path)
+        metadata, rows = footer.schema_arrow.metadata or {}, footer.metadata.num_rows
+    except Exception as error:  # noqa: BLE001 - a damaged footer can fail in any way
+        raise _unreadable(path, error) from None
+    _check_metadata(path, metadata, rows, key, seeds)
+    _expected_checksums(path, metadata, footer.schema_arrow.names)
+
+
+def _unreadable(path: Path, error: BaseException) -> BadPartition:
+    return BadPartition(path, f"unreadable ({error.__class__.__name__}: truncated, damaged or "
+                              "not Parquet)")
 
 
 def _check_metadata(path, metadata, rows, key, seeds) -> None:
     if metadata.get(KEY_FIELD) != key.encode():
         raise BadPartition(path, "written for another task (its key differs)")
-    if json.loads(metadata.get(SEEDS_FIELD, b"null")) != [int(s) for s in seeds] or rows != len(seeds):
+    try:
+        recorded = json.loads(metadata.get(SEEDS_FIELD, b"null"))
+    except ValueError:  # not JSON, or not UTF-8: a damaged footer
+        raise BadPartition(path, "its seeds in the footer are damaged") from None
+    if recorded != [int(s) for s in seeds] or rows != len(seeds):
         raise BadPartition(path, "its seeds are not the task's")
 
 
+def _expected_checksums(path, metadata, names) -> dict:
+    """The column checksums a partition's footer records; BadPartition if none, damaged, or not
+    of exactly its columns."""
+    raw = metadata.get(CHECKSUM_FIELD)
+    if raw is None:
+        raise BadPartition(path, "carries no checksum (written before partitions had them)")
+    try:
+        expected = json.loads(raw)
+    except ValueError:
+        raise BadPartition(path, "its checksums in the footer are damaged") from None
+    if not isinstance(expected, dict) or list(expected) != list(names):
+        raise BadPartition(path, "its columns are not the ones its checksums were made of")
+    return expected
+
+
 def read_partition(parts: Path, key: str, seeds, columns=None):
-    """The partition of ``key`` as a pyarrow Table, checked (see :func:`check_partition`)."""
-    import pyarrow as pa
+    """The partition of ``key`` as a pyarrow Table (``columns`` only, if given), checked: its
+    footer (see :func:`check_partition`) and the checksum of every column read."""
     import pyarrow.parquet as pq
 
     path = part_path(parts, key)
+    if not path.is_file():
+        raise BadPartition(path, "missing")
     try:
-        table = pq.read_table(path, columns=columns)
-        metadata = pq.read_metadata(path).metadata or {}
-    except FileNotFoundError:
-        raise BadPartition(path, "missing") from None
-    except (OSError, pa.ArrowException) as error:
-        raise BadPartition(path, f"unreadable ({error.__class__.__name__}: truncated or not Parquet)")
+        footer = pq.ParquetFile(path)
+        schema = footer.schema_arrow
+        metadata = schema.metadata or {}
+        table = footer.read(columns=columns)
+    except Exception as error:  # noqa: BLE001 - damaged pages can fail in any way
+        raise _unreadable(path, error) from None
     _check_metadata(path, metadata, table.num_rows, key, seeds)
+    expected = _expected_checksums(path, metadata, schema.names)
+    for name in table.column_names:
+        try:
+            actual = column_checksum(table.column(name))
+        except Exception as error:  # noqa: BLE001 - values a damaged page made undecodable
+            raise _unreadable(path, error) from None
+        if actual != expected.get(name):
+            raise BadPartition(path, f"column {name} does not match its checksum (damaged)")
     if columns is None or "seed" in columns:
         if table.column("seed").to_pylist() != [int(s) for s in seeds]:
             raise BadPartition(path, "its seed column is not the task's seeds")
@@ -141,7 +232,10 @@ def locked(root: Path):
 
 
 def write_json(path: Path, data) -> None:
-    """Write JSON atomically (temporary file, then rename)."""
+    """Write JSON atomically (temporary file, then rename); no temporary file is left if it fails."""
     temporary = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    temporary.write_text(json.dumps(data, indent=1, sort_keys=True, default=str) + "\n")
-    os.replace(temporary, path)
+    try:
+        temporary.write_text(json.dumps(data, indent=1, sort_keys=True, default=str) + "\n")
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
