@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import platform
 import subprocess
 from importlib.metadata import PackageNotFoundError, version
@@ -58,5 +59,10 @@ def write_sidecar(data_path: str | Path, parameters: dict) -> Path:
         "versions": package_versions(),
         "code_commit": code_commit(),
     }
-    sidecar.write_text(json.dumps(record, indent=2, sort_keys=True, default=str) + "\n")
+    temporary = sidecar.with_name(f".{sidecar.name}.tmp-{os.getpid()}")
+    try:  # whole or absent, and no temporary file left behind (a full disk, say)
+        temporary.write_text(json.dumps(record, indent=2, sort_keys=True, default=str) + "\n")
+        os.replace(temporary, sidecar)
+    finally:
+        temporary.unlink(missing_ok=True)
     return sidecar

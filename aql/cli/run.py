@@ -5,8 +5,14 @@ are stored in ``OUT.store/`` as they finish, so an interrupted run resumes
 where it stopped when the same command is given again; the table is then
 streamed to ``OUT`` (CSV or Parquet) task by task, and ``OUT`` minus its
 suffix plus ``.json`` gets the sidecar that ``aql summary`` checks the table
-against. Every check of the arguments and of the output paths happens
-before any run starts.
+against (it binds the table by the sha256 of its bytes). Every check of the
+arguments and of the output paths happens before any run starts.
+
+``OUT.store/`` is marked as aql run's own (:data:`OWNER_FILE`) when made:
+an existing folder of that name without the mark (a sweep store, say) is
+refused, never used or deleted; the store is deleted once the table is
+written, or at once if the run fails before finishing any task. An ``OUT``
+inside a sweep store is refused.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from . import UsageError
 from .progress import ProgressBar
 
 FORMATS = (".csv", ".parquet")
+OWNER_FILE = "made-by-aql-run"  # in OUT.store: the folder is this command's to resume and delete
 
 
 def parse_pair(text: str) -> tuple[int, int]:
@@ -89,7 +96,10 @@ def config_from(args) -> Config:
 
 
 def check_output(out: Path, map_path: Path | None) -> tuple[Path, Path]:
-    """Refuse, before any run, an output that cannot be written; returns (sidecar, store)."""
+    """Refuse, before any run, an output that cannot be written, one inside a sweep store, or a
+    store folder this command did not make; returns (sidecar, store)."""
+    from ..runs.store import enclosing_store
+
     if out.suffix not in FORMATS:
         raise UsageError(f"--out {out}: expected a .csv or .parquet file")
     sidecar, store = out.with_suffix(".json"), out.with_name(out.name + ".store")
@@ -104,6 +114,13 @@ def check_output(out: Path, map_path: Path | None) -> tuple[Path, Path]:
         raise UsageError(f"--out {out}: its sidecar {sidecar} is a folder")
     if store.exists() and not store.is_dir():
         raise UsageError(f"--out {out}: {store} (where the finished tasks are kept) is a file")
+    if store.is_dir() and not (store / OWNER_FILE).is_file():
+        raise UsageError(f"--out {out}: {store} exists and was not made by 'aql run' (a sweep "
+                         "store?); it is left alone: move it or give another --out")
+    inside = enclosing_store(out)
+    if inside is not None:
+        raise UsageError(f"--out {out}: is inside the sweep store {inside}; write the table "
+                         "outside it")
     if map_path is not None and out.resolve() == Path(map_path).resolve():
         raise UsageError(f"--out {out}: is the map file itself; writing it would destroy the map")
     for target in (out, sidecar):
@@ -144,12 +161,23 @@ def write_table(sweep, out: Path) -> int:
     return rows
 
 
+def own_store(store: Path) -> bool:
+    """Make ``store`` as this command's own (marked with :data:`OWNER_FILE`); whether it was made
+    now (False: an earlier, interrupted run of this command made it)."""
+    if store.is_dir():
+        return False
+    store.mkdir()
+    (store / OWNER_FILE).write_text("made by 'aql run' for its table; deleted when the table is "
+                                    "written\n")
+    return True
+
+
 def main(args) -> int:
     from ..provenance import write_sidecar
     from ..runs.engine import run_sweep
     from ..runs.records import EPISODE_ARRAYS
     from ..runs.spec import make_spec, parse_seeds
-    from ..runs.store import StoreError
+    from ..runs.store import StoreError, file_sha256, remove_if_no_work
     from ..world.grid import load_map
 
     seeds = parse_seeds(args.seeds, "--seeds")
@@ -165,11 +193,16 @@ def main(args) -> int:
     spec = make_spec([grid], algorithms, seeds, config, args.root_seed, tuple(EPISODE_ARRAYS),
                      tracked, args.batch_seeds, name=args.out.stem)
     started = time.perf_counter()
+    made = own_store(store)
     bar = ProgressBar(f"{'+'.join(algorithms)}", enabled=not args.quiet)
     try:
         sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar)
-    except StoreError as error:
-        raise UsageError(str(error)) from None
+    except BaseException as error:
+        if made:
+            remove_if_no_work(store)
+        if isinstance(error, StoreError):
+            raise UsageError(str(error)) from None
+        raise
     finally:
         bar.close()
     rows = write_table(sweep, args.out)
@@ -185,8 +218,10 @@ def main(args) -> int:
         "config": {name: getattr(config, name) for name in Config.names()},
         "rows": rows,
         "format": args.out.suffix.lstrip("."),
+        "table_sha256": file_sha256(args.out),
     })
-    shutil.rmtree(store, ignore_errors=True)
+    if (store / OWNER_FILE).is_file():  # never a folder this command did not make
+        shutil.rmtree(store, ignore_errors=True)
     if not args.quiet:
         print(f"wrote {args.out} ({rows} rows) in {time.perf_counter() - started:.1f} s",
               file=sys.stderr)

@@ -4,7 +4,9 @@ The table (CSV or Parquet) is checked before anything is computed from it:
 its columns and their types, no missing value where one is needed, no row
 twice, every (algorithm, seed) with every episode 1..E, greedy lengths and
 ends that agree, and, with the sidecar ``aql run`` wrote beside it, the
-algorithms, seeds, episodes and row count it promised. A table that fails a
+algorithms, seeds, episodes and row count it promised and the sha256 of the
+table's bytes (so a sidecar of another run is refused even when every count
+agrees). A table that fails a
 check is refused with one line and exit code 2: a summary of a damaged table
 would be a wrong number presented as a result. Without a sidecar the map
 and the greedy cap are assumed (the paper's), and the summary says so.
@@ -35,6 +37,18 @@ def add_parser(commands) -> None:
                          help="METHOD.md #12: 'stable' (default) or 'first_goal'")
 
 
+def is_text(head: bytes) -> bool:
+    """Whether the first bytes of a file read as UTF-8 text without NUL bytes (a multi-byte
+    character cut at the end of ``head`` is allowed)."""
+    if b"\0" in head:
+        return False
+    try:
+        head.decode("utf-8")
+    except UnicodeDecodeError as error:
+        return error.start >= len(head) - 3 and error.reason == "unexpected end of data"
+    return True
+
+
 def read_table(path: Path):
     """The table as a DataFrame; UsageError (one line) if it cannot be read as one."""
     import pandas as pd
@@ -55,6 +69,9 @@ def read_table(path: Path):
             raise UsageError(f"{path}: not a Parquet table (truncated or damaged: "
                              f"{error.__class__.__name__})") from None
     with open(path, "rb") as handle:
+        if not is_text(handle.read(1 << 16)):
+            raise UsageError(f"{path}: binary content, not a CSV table (a CSV written by 'aql "
+                             "run' is UTF-8 text)")
         handle.seek(-1, 2)
         if handle.read(1) != b"\n":
             raise UsageError(f"{path}: truncated (the last line has no line end): the table is "
@@ -161,6 +178,20 @@ def check_greedy(table, cap: int, path: Path) -> None:
                          f"cap {cap} cannot be (a damaged value?)")
 
 
+def check_bound(path: Path, sidecar: Path, parameters: dict) -> None:
+    """The table's bytes are the ones its sidecar was written for (their sha256): a sidecar of
+    another run, or a table changed since, is refused even when every count agrees."""
+    from ..runs.store import file_sha256
+
+    expected = parameters.get("table_sha256")
+    if not isinstance(expected, str):
+        raise UsageError(f"{sidecar}: names no table_sha256, so nothing binds it to {path} "
+                         "(written by an older aql run?); run 'aql run' again")
+    if file_sha256(path) != expected:
+        raise UsageError(f"{path}: its bytes are not those its sidecar {sidecar} was written for "
+                         "(sha256 differs): another run's sidecar, or a table changed since")
+
+
 def main(args) -> int:
     from ..analysis.convergence import format_headline, per_seed
     from ..config import Config
@@ -186,6 +217,8 @@ def main(args) -> int:
               f"the optimum) and greedy_cap {cap}", file=sys.stderr)
     grid = grid if grid is not None else load_map()
     check_greedy(table, cap, path)
+    if sidecar.exists():
+        check_bound(path, sidecar, parameters)
     optimum = shortest_path_length(grid)
     print(f"{path}: convergence rule '{args.convergence}' (METHOD.md #12)")
     print(format_headline(per_seed(table, cap, args.convergence), cap, optimum))

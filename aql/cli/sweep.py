@@ -38,6 +38,19 @@ def add_parser(commands) -> None:
     sweep.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
+def check_outside_stores(table: Path, out: Path) -> None:
+    """UsageError if the table would be written inside a sweep store (this one or another): it
+    would replace what the store holds."""
+    from ..runs.store import enclosing_store
+
+    inside = enclosing_store(table)
+    if inside is None and out.resolve() in table.resolve().parents:
+        inside = out
+    if inside is not None:
+        raise UsageError(f"--table {table}: is inside the sweep store {inside}; write the table "
+                         "outside it")
+
+
 def main(args) -> int:
     from ..runs.engine import run_sweep, write_runs
     from ..runs.spec import load_spec, parse_seeds
@@ -53,6 +66,7 @@ def main(args) -> int:
             raise UsageError(f"--table {args.table}: folder {args.table.parent} does not exist")
         if args.table.is_dir():
             raise UsageError(f"--table {args.table}: is a folder")
+        check_outside_stores(args.table, args.out)
     spec = load_spec(args.spec)
     if args.seeds is not None:
         spec = spec.replace(seeds=parse_seeds(args.seeds, "--seeds"))

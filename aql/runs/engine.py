@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import sys
 import threading
@@ -38,6 +39,7 @@ from .store import (
     BadPartition,
     StoreError,
     check_partition,
+    has_partitions,
     locked,
     read_partition,
     remove_temporaries,
@@ -363,7 +365,27 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
     points, keys, tasks = plan(spec)
     check_tasks_fit(tasks.values())
     fingerprint = _code_fingerprint()
+    made = None if holder is not None else first_missing(root)
+    new_files = [root / name for name in ("manifest.json", ".lock") if not (root / name).exists()]
+    try:
+        return _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, tasks,
+                             fingerprint)
+    except BaseException:
+        if holder is None and not has_partitions(root):  # remove what this sweep made
+            if made is not None:
+                shutil.rmtree(made, ignore_errors=True)  # the store and the folders made for it
+            for path in new_files:
+                path.unlink(missing_ok=True)
+        raise
+
+
+def _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, tasks,
+                  fingerprint) -> Sweep:
+    """:func:`run_sweep`'s work once the plan is made: the lock, the manifest, the tasks."""
     parts = root / "parts"
+    if parts.exists() and not parts.is_dir():
+        raise StoreError(f"{parts}: is not a folder (a damaged store); move {root} away or "
+                         "write elsewhere")
     with locked(root):
         write_json(root / "manifest.json", _manifest(spec, points, keys))
         remove_temporaries(parts)
@@ -400,6 +422,16 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
     sweep = Sweep(root, spec, points, keys, tasks)
     sweep._holder = holder  # keep a temporary store alive as long as the sweep
     return sweep
+
+
+def first_missing(path: Path) -> Path | None:
+    """The outermost folder of ``path`` that does not exist yet (what making it would create)."""
+    path = Path(path).absolute()
+    if path.exists():
+        return None
+    while not path.parent.exists():
+        path = path.parent
+    return path
 
 
 def check_tasks_fit(tasks) -> None:

@@ -25,6 +25,7 @@ import fcntl
 import hashlib
 import json
 import os
+import shutil
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -229,6 +230,39 @@ def locked(root: Path):
         yield
     finally:
         handle.close()  # closing releases the lock; a killed process releases it too
+
+
+def enclosing_store(path: Path) -> Path | None:
+    """The sweep store folder that ``path`` lies in (a folder with a manifest.json and parts/ or
+    a .lock), or None."""
+    for folder in Path(path).resolve().parents:
+        if (folder / "manifest.json").is_file() and ((folder / "parts").exists()
+                                                     or (folder / ".lock").exists()):
+            return folder
+    return None
+
+
+def has_partitions(root: Path) -> bool:
+    """Whether the store ``root`` holds any finished partition."""
+    return any((root / "parts").glob("*/*.parquet")) if (root / "parts").is_dir() else False
+
+
+def remove_if_no_work(root: Path) -> bool:
+    """Delete a store folder this command made if no task finished in it; whether it did. Call
+    it only on a folder the command created: it never looks at who made it."""
+    if not root.is_dir() or has_partitions(root):
+        return False
+    shutil.rmtree(root, ignore_errors=True)
+    return True
+
+
+def file_sha256(path: Path) -> str:
+    """The sha256 of a file's bytes (read in blocks: memory stays flat)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def write_json(path: Path, data) -> None:
