@@ -381,3 +381,17 @@ def test_an_environments_own_rules_override_the_readings():
     spec = parse_spec(dict(SMALL, maps=[{"gym": {"id": "CliffWalking-v1"}}], readings=[{"name": "default"}],
                            options={}))
     assert {p.config.fail_ends_episode for p in spec.points()} == {False}
+
+
+def test_a_key_given_twice_is_refused_naming_it_and_its_lines(tmp_path):
+    path = tmp_path / "spec.yaml"
+    path.write_text("maps: [fig3_reconstruction]\nalgorithms: [ql]\nseeds: 0-1\nseeds: 0-3\n")
+    with pytest.raises(SpecError, match=r"spec.yaml:4:1: not valid YAML \(key 'seeds' is given "
+                                        r"twice \(first on line 3\)"):
+        load_spec(path)
+    path.write_text("maps: [fig3_reconstruction]\nalgorithms: [ql]\nseeds: 0-1\n"
+                    "options: {alpha: 0.5, alpha: 0.9}\n")
+    with pytest.raises(SpecError, match=r"spec.yaml:4:\d+: .*key 'alpha' is given twice"):
+        load_spec(path)
+    path.write_text("maps: [fig3_reconstruction]\nalgorithms: [ql]\nseeds: 0-1\n")
+    assert load_spec(path).seeds == (0, 1)
