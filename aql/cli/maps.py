@@ -83,10 +83,13 @@ def check_out_dir(out: Path) -> None:
 def main(args) -> int:
     from ..world.mapgen import MapGenerationError, generate
 
-    if args.count < 1:
-        raise UsageError(f"--count must be >= 1, got {args.count}")
-    if args.root_seed < 0:
-        raise UsageError(f"--root-seed must be >= 0, got {args.root_seed}")
+    from ..runs.spec import MAX_GENERATED_MAPS, SEED_LIMIT
+
+    if not 1 <= args.count <= MAX_GENERATED_MAPS:
+        raise UsageError(f"--count must be in 1..{MAX_GENERATED_MAPS:,} (maps per family), got "
+                         f"{args.count}")
+    if not 0 <= args.root_seed < SEED_LIMIT:
+        raise UsageError(f"--root-seed must be in [0, 2**63), got {args.root_seed}")
     constraints = constraints_for(*parse_size(args.size))
     check_out_dir(args.out)
     families = list(dict.fromkeys(args.family)) if args.family else None

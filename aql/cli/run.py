@@ -176,11 +176,12 @@ def main(args) -> int:
     from ..provenance import write_sidecar
     from ..runs.engine import run_sweep
     from ..runs.records import EPISODE_ARRAYS
-    from ..runs.spec import make_spec, parse_seeds
+    from ..runs.spec import check_root_seed, make_spec, parse_seeds
     from ..runs.store import StoreError, file_sha256, remove_if_no_work
     from ..world.grid import load_map
 
     seeds = parse_seeds(args.seeds, "--seeds")
+    check_root_seed(args.root_seed, "--root-seed")
     config = config_from(args)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")

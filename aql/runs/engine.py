@@ -435,17 +435,29 @@ def first_missing(path: Path) -> Path | None:
 
 
 def check_tasks_fit(tasks) -> None:
-    """Refuse, before anything runs, a task whose single run could not fit in memory (a huge
-    greedy_cap or number of episodes): the ConfigError names the parameters."""
+    """Refuse, before anything runs, a task whose single run or whose batch of runs could not fit
+    in memory (a huge greedy_cap or number of episodes), or more than
+    :data:`~aql.runs.spec.MAX_EPISODES` episodes per run: the ConfigError names the parameters."""
+    from ..config import ConfigError
     from .experiment import check_memory, run_bytes
+    from .spec import MAX_EPISODES
 
     seen = set()
     for task in tasks:
-        sizes = (task.config.episodes, task.config.greedy_cap, task.source.n_states)
-        if sizes not in seen:
-            seen.add(sizes)
-            check_memory(run_bytes(task.config, task.source.n_states),
-                         f"one run (episodes={task.config.episodes}, greedy_cap={task.config.greedy_cap})")
+        sizes = (task.config.episodes, task.config.greedy_cap, task.source.n_states,
+                 len(task.seeds), len(task.record_episodes))
+        if sizes in seen:
+            continue
+        seen.add(sizes)
+        episodes = task.config.episodes
+        if episodes > MAX_EPISODES:
+            raise ConfigError(f"episodes={episodes}: at most {MAX_EPISODES:,} episodes per run")
+        check_memory(run_bytes(task.config, task.source.n_states),
+                     f"one run (episodes={episodes}, greedy_cap={task.config.greedy_cap})")
+        arrays = len(task.record_episodes) + 2 * len(task.tracked_pairs or ())
+        check_memory(len(task.seeds) * arrays * episodes * 8 * 2,  # its rows, then its table
+                     f"one task of {len(task.seeds)} seeds x {episodes} episodes with "
+                     f"{arrays} per-episode arrays (fewer seeds per task: batch_seeds)")
 
 
 def _is_done(parts, key, task) -> bool:

@@ -41,7 +41,7 @@ import glob as globbing
 import hashlib
 import itertools
 import json
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
@@ -55,6 +55,14 @@ from ..paths import MAPS_DIR
 class SpecError(ValueError):
     """A sweep spec that cannot be run; the message names the file and the key."""
 
+
+# Documented limits (README, "Limits"), checked before anything is planned or generated.
+SEED_LIMIT = 2**63  # seeds and root seeds are below it: Parquet's int64 holds every one
+MAX_SEEDS = 1_000_000  # seeds of one spec or --seeds
+MAX_GRID_POINTS = 10_000  # worlds x readings x option combinations x algorithms
+MAX_TASKS = 100_000  # grid points x batches of seeds (the manifest lists every one)
+MAX_GENERATED_MAPS = 10_000  # maps per family of a generate: block (or aql maps generate)
+MAX_EPISODES = 1_000_000  # training episodes per run
 
 KEYS = {
     "name": "a label for the sweep",
@@ -73,7 +81,8 @@ KEYS = {
 
 
 def parse_seeds(value, where: str = "seeds") -> list[int]:
-    """'A-B' (inclusive), 'a,b,c', a list of ints, or {first, count}: non-negative, no repeats."""
+    """'A-B' (inclusive), 'a,b,c', a list of ints, or {first, count}: non-negative, below
+    :data:`SEED_LIMIT`, no repeats, at most :data:`MAX_SEEDS` (counted before any list is made)."""
     if isinstance(value, dict):
         unknown = sorted(set(value) - {"first", "count"})
         if unknown:
@@ -81,7 +90,7 @@ def parse_seeds(value, where: str = "seeds") -> list[int]:
         first, count = value.get("first", 0), value.get("count")
         if not _is_int(first) or not _is_int(count) or first < 0 or count < 1:
             raise SpecError(f"{where}: first must be an integer >= 0 and count >= 1, got {value}")
-        return list(range(first, first + count))
+        return _seed_range(first, first + count - 1, where)
     if isinstance(value, list):
         seeds = value
     elif isinstance(value, str):
@@ -97,18 +106,41 @@ def parse_seeds(value, where: str = "seeds") -> list[int]:
         if first is not None:
             if first < 0 or last < first:
                 raise SpecError(f"{where}: {text}: a range A-B needs 0 <= A <= B")
-            return list(range(first, last + 1))
+            return _seed_range(first, last, where)
     elif _is_int(value):
         seeds = [value]
     else:
         raise SpecError(f"{where}: expected 'A-B', a list or {{first, count}}, got {value!r}")
     if not seeds:
         raise SpecError(f"{where}: no seeds (an empty list)")
+    if len(seeds) > MAX_SEEDS:
+        raise SpecError(f"{where}: {len(seeds)} seeds; at most {MAX_SEEDS:,} per sweep")
     if not all(_is_int(s) and s >= 0 for s in seeds):
         raise SpecError(f"{where}: seeds must be non-negative integers, got {seeds!r}")
+    if max(seeds) >= SEED_LIMIT:
+        raise SpecError(f"{where}: seed {max(seeds)} is too large; seeds must be below 2**63")
     if len(set(seeds)) != len(seeds):
         raise SpecError(f"{where}: a seed is repeated")
     return [int(s) for s in seeds]
+
+
+def _seed_range(first: int, last: int, where: str) -> list[int]:
+    """Seeds first..last, refused before the list is made if too many or too large."""
+    if last - first + 1 > MAX_SEEDS:
+        raise SpecError(f"{where}: {last - first + 1:,} seeds ({first}-{last}); at most "
+                        f"{MAX_SEEDS:,} per sweep")
+    if last >= SEED_LIMIT:
+        raise SpecError(f"{where}: seed {last} is too large; seeds must be below 2**63")
+    return list(range(first, last + 1))
+
+
+def check_root_seed(value, where: str = "root_seed") -> int:
+    """A root seed: an integer in [0, 2**63), or SpecError naming ``where``."""
+    if not _is_int(value) or value < 0:
+        raise SpecError(f"{where}: expected an integer >= 0, got {value!r}")
+    if value >= SEED_LIMIT:
+        raise SpecError(f"{where}: {value} is too large; a root seed must be below 2**63")
+    return int(value)
 
 
 def _is_int(value) -> bool:
@@ -317,8 +349,9 @@ def _generated(block, where: str) -> list[MapSource]:
     count, root_seed = block.get("count"), block.get("root_seed", 0)
     if not _is_int(count) or count < 1:
         raise SpecError(f"{where}.count: expected an integer >= 1, got {count!r}")
-    if not _is_int(root_seed) or root_seed < 0:
-        raise SpecError(f"{where}.root_seed: expected an integer >= 0, got {root_seed!r}")
+    if count > MAX_GENERATED_MAPS:
+        raise SpecError(f"{where}.count: {count} maps per family; at most {MAX_GENERATED_MAPS:,}")
+    check_root_seed(root_seed, f"{where}.root_seed")
     from ..world import mapgen
 
     families = block.get("families", list(mapgen.FAMILIES))
@@ -377,12 +410,20 @@ class Task:
 
     def key(self) -> str:
         blob = json.dumps({
-            "world": self.source.key_data(), "config": asdict(self.config),
+            "world": self.source.key_data(), "config": _config_fields(self.config),
             "algorithm": self.algorithm, "seeds": list(self.seeds), "root_seed": self.root_seed,
             "tracked": None if self.tracked_pairs is None else [list(p) for p in self.tracked_pairs],
             "episodes": list(self.record_episodes), "code": code_fingerprint(),
         }, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _config_fields(config: Config) -> dict:
+    """``dataclasses.asdict(config)`` (every field is a scalar), without its deep copies."""
+    return {name: getattr(config, name) for name in _CONFIG_NAMES}
+
+
+_CONFIG_NAMES = tuple(Config.names())
 
 
 # The modules whose code decides what a task computes: an edit to any starts new partitions.
@@ -434,7 +475,8 @@ class Spec:
     def tasks_of(self, point: Point) -> list[Task]:
         """The tasks of one point: its seeds in batches of ``batch_seeds``."""
         seeds = self.seeds
-        return [Task(point.source, point.config.canonical(point.algorithm), point.algorithm,
+        config = point.config.canonical(point.algorithm)
+        return [Task(point.source, config, point.algorithm,
                      tuple(seeds[i:i + self.batch_seeds]), self.root_seed, self.tracked_pairs,
                      self.record_episodes)
                 for i in range(0, len(seeds), self.batch_seeds)]
@@ -450,18 +492,29 @@ def _option_values(name, value, where):
     values = value if isinstance(value, list) else [value]
     if not values:
         raise SpecError(f"{where}.{name}: an empty list makes the grid empty")
+    if name not in Config.names():
+        raise SpecError(f"{where}.{name}: unknown option {name!r}; known: {', '.join(Config.names())}")
     checked = []
     for v in values:
         try:
-            if name not in Config.names():
-                raise ConfigError(f"unknown option {name!r}; known: {', '.join(Config.names())}")
             Config().replace(**{name: v})
         except ConfigError as error:
-            raise SpecError(f"{where}.{name}: {error}") from None
+            if not _is_relation(name, str(error)):
+                raise SpecError(f"{where}.{name}: {error}") from None
+            # against another option (p_min below p_max): the check of every combination, with
+            # the values the spec gives both, names them
         checked.append(v)
     if len(set(map(repr, checked))) != len(checked):
         raise SpecError(f"{where}.{name}: a value is repeated")
     return tuple(checked)
+
+
+def _is_relation(name: str, message: str) -> bool:
+    """Whether a ConfigError about ``name`` is about its relation to another option (it names
+    one), which a value checked alone against the defaults cannot judge."""
+    import re
+
+    return any(re.search(rf"\b{other}\b", message) for other in Config.names() if other != name)
 
 
 def parse_spec(data, path: str | Path | None = None) -> Spec:
@@ -502,9 +555,7 @@ def _parse(data, label, base, path) -> Spec:
         raise SpecError("algorithms: an algorithm is repeated")
 
     seeds = parse_seeds(data["seeds"])
-    root_seed = data.get("root_seed", DEFAULT_ROOT_SEED)
-    if not _is_int(root_seed) or root_seed < 0:
-        raise SpecError(f"root_seed: expected an integer >= 0, got {root_seed!r}")
+    root_seed = check_root_seed(data.get("root_seed", DEFAULT_ROOT_SEED))
     batch = data.get("batch_seeds", 50)
     if not _is_int(batch) or batch < 1:
         raise SpecError(f"batch_seeds: expected an integer >= 1, got {batch!r}")
@@ -554,7 +605,11 @@ def _parse(data, label, base, path) -> Spec:
             raise SpecError(f"track: expected a list of [state, action] pairs, got {tracked!r}")
         tracked = tuple((int(s), int(a)) for s, a in tracked)
 
-    sources = tuple(resolve_maps(data["maps"], base))
+    maps = data["maps"]
+    worlds = sum(_entry_count(entry) for entry in maps) if isinstance(maps, list) else 1
+    check_grid_size(worlds, readings, swept, algorithms, len(seeds), batch)  # before generating
+    sources = tuple(resolve_maps(maps, base))
+    check_grid_size(len(sources), readings, swept, algorithms, len(seeds), batch)
     spec = Spec(str(name), description, sources, tuple(algorithms), tuple(seeds), int(root_seed),
                 tuple(readings), swept, tuple(record), tracked, int(batch), str(path or ""), data)
     try:
@@ -589,6 +644,36 @@ class UniqueKeyLoader(yaml.SafeLoader):
                     None, None, f"key {key!r} is given twice (first on line {first}); give it once",
                     key_node.start_mark)
         return super().construct_mapping(node, deep)
+
+
+def check_grid_size(worlds: int, readings, swept, algorithms, n_seeds: int, batch: int) -> None:
+    """Refuse, before any map is generated or any point planned, a grid larger than
+    :data:`MAX_GRID_POINTS` or with more than :data:`MAX_TASKS` tasks (counted, not made)."""
+    combos = 1
+    for _, values in swept:
+        combos *= len(values)
+    points = worlds * len(readings) * combos * len(algorithms)
+    if points > MAX_GRID_POINTS:
+        raise SpecError(f"the grid has {points:,} points ({worlds} worlds x {len(readings)} readings "
+                        f"x {combos:,} option combinations x {len(algorithms)} algorithms); at "
+                        f"most {MAX_GRID_POINTS:,}: split the sweep")
+    tasks = points * -(-n_seeds // batch)
+    if tasks > MAX_TASKS:
+        raise SpecError(f"{points:,} grid points x {-(-n_seeds // batch):,} batches of "
+                        f"{batch} seeds make {tasks:,} tasks; at most {MAX_TASKS:,}: raise "
+                        "batch_seeds or split the sweep")
+
+
+def _entry_count(entry) -> int:
+    """How many worlds an entry of ``maps`` makes, without making them (a glob counts its files
+    later; a generate block its count times its families)."""
+    if isinstance(entry, dict) and isinstance(entry.get("generate"), dict):
+        block = entry["generate"]
+        count = block.get("count", 1)
+        families = block.get("families")
+        n_families = len(families) if isinstance(families, list) else 4
+        return (count if _is_int(count) and count > 0 else 1) * max(n_families, 1)
+    return 1
 
 
 def load_spec(path: str | Path) -> Spec:
@@ -645,8 +730,8 @@ def make_spec(sources, algorithms, seeds, config: Config | None = None,
             raise SpecError(f"record_episodes: unknown array {r!r} (known: {', '.join(EPISODE_ARRAYS)})")
     if not _is_int(batch_seeds) or batch_seeds < 1:
         raise ConfigError(f"batch_seeds must be a positive integer, got {batch_seeds!r}")
-    if not _is_int(root_seed) or root_seed < 0:
-        raise ConfigError(f"root seed must be a non-negative integer, got {root_seed!r}")
+    if not _is_int(root_seed) or not 0 <= root_seed < SEED_LIMIT:
+        raise ConfigError(f"root seed must be an integer in [0, 2**63), got {root_seed!r}")
     sources = tuple(s if isinstance(s, (MapSource, GymSource)) else map_source(s) for s in sources)
     tracked = None if tracked_pairs is None else tuple((int(s), int(a)) for s, a in tracked_pairs)
     try:
