@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 
 import matplotlib.pyplot as plt
 import nbformat
@@ -141,18 +142,25 @@ def test_batch_runner_rejects_an_unknown_parameter_before_running():
         reproduce.check_names(NOTEBOOKS_DIR / "fig3_map.ipynb", {"n_sedes": 3})
 
 
-def test_batch_runner_reports_failures_and_exits_nonzero(tmp_path):
-    """A wrong type fails the notebook at its parameter check; the runner names it and exits 1."""
-    result = subprocess.run(
-        [sys.executable, "-m", "aql", "reproduce", "fig3_map", "-p", "map_file", "5",
-         "--output-dir", str(tmp_path)],
-        capture_output=True, text=True, cwd=tmp_path, timeout=300,
-    )
-    assert result.returncode == 1
-    assert "fig3_map FAILED" in result.stderr
-    assert "parameter map_file must be str, got 5 (int)" in result.stderr
-    assert "1 of 1 notebooks failed: fig3_map" in result.stderr
-    assert not (tmp_path / "notebooks" / "fig3_map.ipynb").exists()
+def test_batch_runner_refuses_a_bad_parameter_before_any_kernel(tmp_path):
+    """A wrong type or an unknown name is refused before any kernel starts: one line, exit code 2,
+    no copy in build/failed/."""
+    failed = reproduce.FAILED_DIR / "fig3_map.ipynb"
+    before = failed.stat().st_mtime_ns if failed.exists() else None
+    for extra, message in ((["-p", "map_file", "5"], "fig3_map: parameter map_file must be str, "
+                                                     "got 5 (int)"),
+                           (["-p", "n_sedes", "3"], "unknown parameter n_sedes for fig3_map")):
+        started = time.perf_counter()
+        result = subprocess.run(
+            [sys.executable, "-m", "aql", "reproduce", "fig3_map", *extra, "--output-dir", str(tmp_path)],
+            capture_output=True, text=True, cwd=tmp_path, timeout=300,
+        )
+        assert result.returncode == 2, result.stderr
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"reproduce: error: {message}"), result.stderr
+        assert time.perf_counter() - started < 60
+    assert not (tmp_path / "notebooks").exists()
+    assert (failed.stat().st_mtime_ns if failed.exists() else None) == before
 
 
 def test_batch_runner_reruns_a_notebook_elsewhere(tmp_path):

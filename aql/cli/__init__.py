@@ -8,7 +8,9 @@ a traceback; Ctrl-C gets one line and exit code 130.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
+import signal
 import sys
 
 COMMANDS = ("run", "summary", "sweep", "maps", "reproduce")
@@ -16,6 +18,30 @@ COMMANDS = ("run", "summary", "sweep", "maps", "reproduce")
 
 class UsageError(Exception):
     """A bad command-line argument or input file; its message is the one line shown."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM outside a sweep's own handling (writing the final table, say): cleaned up like
+    Ctrl-C, with one line and exit code 143."""
+
+    signal_name = "SIGTERM"
+
+    def __str__(self):
+        return ("terminated (SIGTERM); nothing half-written is left, and the finished tasks are "
+                "kept: rerun the same command to finish")
+
+
+def _terminate(signum, frame):
+    raise Terminated()
+
+
+def os_error_line(error: OSError) -> str:
+    """One line for an OSError: a full disk named as such, else the file and the reason."""
+    where = f"{error.filename}: " if error.filename else ""
+    if error.errno == errno.ENOSPC:
+        return (f"{where}no space left on the device; nothing half-written is left, and the "
+                "finished tasks are kept: free some space and rerun")
+    return f"{where}{error.strerror or error}"
 
 
 class Parser(argparse.ArgumentParser):
@@ -32,6 +58,19 @@ def build_parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; SIGTERM becomes :class:`Terminated` meanwhile (then the handler before)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     known: tuple[type[Exception], ...] = (UsageError,)
     try:
         from ..config import ConfigError
@@ -55,6 +94,9 @@ def main(argv: list[str] | None = None) -> int:
             return 141
     except known as error:
         print(f"aql: error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:  # a full disk, a folder that cannot hold files (/proc), ...
+        print(f"aql: error: {os_error_line(error)}", file=sys.stderr)
         return 2
     except ValueError as error:  # a spec, store or map generation problem: one line too
         if type(error).__name__ in ("SpecError", "StoreError", "MapGenerationError"):

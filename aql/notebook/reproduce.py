@@ -9,9 +9,10 @@ others, and the run exits non-zero naming each that failed (its executed
 copy is kept in build/failed/). With default parameters the executed
 notebook replaces the committed one, normalised so that the same code gives
 the same file: papermill's timestamps, durations and paths are removed.
-Parameters given with ``-p`` are checked against the notebook's own list
-(``papermill.inspect_notebook``), since papermill only warns on unknown
-names; such a rerun writes its notebooks, data and figures under
+Parameters given with ``-p`` are checked against the notebook's own list and
+the types its parameters cell declares (``papermill.inspect_notebook``), for
+every selected notebook before any kernel starts (a bad one: one line and
+exit code 2), since papermill only warns on unknown names; such a rerun writes its notebooks, data and figures under
 ``--output-dir`` (or ``-p output_dir``) instead, leaving the repository's
 alone. A relative path given for a ``*_file``, ``*_dir`` or ``*_table``
 parameter, like ``--output-dir``, is read from the caller's working directory.
@@ -96,6 +97,21 @@ def check_names(path: Path, parameters: dict) -> None:
         )
 
 
+def check_given(path: Path, parameters: dict) -> None:
+    """Before any kernel starts: every name given is a parameter of the notebook, and every value
+    has the type its parameters cell declares (ValueError naming the notebook otherwise)."""
+    from . import ParameterError, check_parameters
+
+    check_names(path, parameters)
+    known = papermill.inspect_notebook(str(path))
+    namespace = {"__annotations__": {name: known[name]["inferred_type_name"] for name in parameters},
+                 **parameters}
+    try:
+        check_parameters(namespace)
+    except ParameterError as error:
+        raise ValueError(f"{path.stem}: {error}") from None
+
+
 def execute(path: Path, parameters: dict, out_dir: Path | None) -> Path:
     """Run one notebook; return where the executed copy went (build/failed/ if it failed)."""
     check_names(path, parameters)
@@ -177,6 +193,13 @@ def main(argv: list[str] | None = None) -> int:
         out_dir = (args.output_dir or ROOT / "build" / "rerun").resolve()
         parameters["output_dir"] = str(out_dir)
 
+    given = {name: value for name, value in parameters.items() if name != "output_dir"}
+    try:
+        for name in chosen:
+            check_given(available[name], given)
+    except ValueError as error:
+        print(f"reproduce: error: {error}", file=sys.stderr)
+        return 2
     with echo_progress():
         failed = run_all(chosen, available, parameters, out_dir)
     return 1 if failed else 0

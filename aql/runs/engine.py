@@ -81,8 +81,9 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
     from .records import episode_arrays, run_row
 
     if _code_fingerprint() != fingerprint:
-        raise RuntimeError("this worker's aql code differs from the client's; install the same "
-                           "version on every worker")
+        raise StoreError(f"a worker's aql code differs from the client's (result code "
+                         f"{_code_fingerprint()[:12]} against {fingerprint[:12]}); install the "
+                         "same version on every worker")
     started = time.perf_counter()
     rows = []
     run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
@@ -186,7 +187,7 @@ def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: st
             _kill(pool)
             failures += 1
             if failures > retries:
-                raise RuntimeError(f"a worker process died {failures} times; {len(pending)} "
+                raise StoreError(f"a worker process died {failures} times; {len(pending)} "
                                    "tasks are not done (every finished task is kept: rerun "
                                    "to go on)") from None
             print(f"aql: a worker process died; restarting the workers for the "
@@ -345,8 +346,9 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
 
     ``jobs``: worker processes (default: every core). ``scheduler``: None for
     local processes, ``"local"`` for an in-process Dask LocalCluster of
-    ``jobs`` workers, or a Dask scheduler address (``tcp://host:8786``; its
-    workers must see ``out`` at the same path). ``out`` None: a temporary
+    ``jobs`` workers on 127.0.0.1, or a Dask scheduler address (``tcp://host:8786``,
+    ``tls://host:8786``; its workers must see ``out`` at the same path; see
+    :mod:`aql.runs.distributed` for what a scheduler exposes). ``out`` None: a temporary
     folder (nothing kept). ``progress(done_runs, total_runs)`` as tasks finish.
     """
     if out is None:
@@ -358,6 +360,10 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
         holder, root = None, Path(out)
         if root.exists() and not root.is_dir():
             raise StoreError(f"{root}: exists and is not a folder")
+    if scheduler is not None:
+        from .distributed import check_scheduler
+
+        check_scheduler(scheduler)
     jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
         raise StoreError(f"jobs must be >= 1, got {jobs}")

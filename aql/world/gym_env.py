@@ -101,7 +101,7 @@ class FailGridEnv(gymnasium.Env):
             raise ResetNeeded("call reset() before step()")
         if self.ended:
             raise ResetNeeded("the episode has ended (terminated): call reset() before step()")
-        if not self.action_space.contains(action):
+        if isinstance(action, (bool, np.bool_)) or not self.action_space.contains(action):
             raise ValueError(
                 f"action must be 0..3 (0 East, 1 West, 2 South, 3 North), got {action!r}")
         a = int(action)
