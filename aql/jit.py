@@ -7,6 +7,12 @@ still run the old equations. So the cache lives in a folder named by a hash
 of every compiled module's source; any edit starts a fresh folder. Every
 compiled module imports this one before its first ``@njit``, which is what
 makes the setting take effect.
+
+The folder is ``aql/__pycache__/aql-numba-HASH/`` in the installed package,
+or under ``$NUMBA_CACHE_DIR`` if set. What numba caches there is compiled
+code that every run loads and executes: whoever can write to the folder can
+run code in every sweep, so only the account that installs and runs aql
+should be able to write to it (never a shared folder such as ``/tmp``).
 """
 
 from __future__ import annotations

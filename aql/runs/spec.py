@@ -25,9 +25,12 @@ A spec (``data/sweeps/*.yaml`` holds the ones behind the notebooks)::
     track: [[394, 1], [67, 1]]         # pairs whose updates are counted (default: Fig. 5's four)
     batch_seeds: 50                    # seeds per task (a task is the unit of work and of storage)
 
-An unknown key, a value of the wrong type, an empty list (an empty grid) or a
-Config value out of range is rejected before anything runs, with a message
-naming the key. :func:`load_spec` reads a file, :func:`parse_spec` a dict.
+An unknown key, a key given twice, a value of the wrong type, an empty list
+(an empty grid), a Config value out of range, or a sweep beyond the limits
+below (:data:`MAX_SEEDS`, :data:`SEED_LIMIT`, :data:`MAX_GRID_POINTS`,
+:data:`MAX_TASKS`, :data:`MAX_GENERATED_MAPS`; counted before any map is
+generated or any point planned) is rejected before anything runs, with a
+message naming the key. :func:`load_spec` reads a file, :func:`parse_spec` a dict.
 
 A Gymnasium world's own rules override the readings for it: CliffWalking's
 cliff sends the agent back to the start without ending the episode, so its
