@@ -53,7 +53,7 @@ def test_a_root_seed_beyond_int64_is_refused(root_seed, tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
     code = main(["maps", "generate", "--count", "1", "--root-seed", str(root_seed), "--out",
                  str(tmp_path / "maps")])
-    one_line_error(capsys, code, "--root-seed must be in [0, 2**63)")
+    one_line_error(capsys, code, "a root seed must be below 2**63")
 
 
 def test_a_huge_option_grid_is_refused_before_planning():
@@ -75,7 +75,7 @@ def test_a_huge_generate_block_is_refused_before_generating(tmp_path, capsys):
         resolve_maps([{"generate": {"count": 10_001}}], tmp_path)
     started = time.perf_counter()
     code = main(["maps", "generate", "--count", "1000000", "--out", str(tmp_path / "maps")])
-    one_line_error(capsys, code, "--count must be in 1..10,000 (maps per family), got 1000000")
+    one_line_error(capsys, code, "--count 1000000: at most 10,000 maps per family")
     assert time.perf_counter() - started < 5 and not (tmp_path / "maps").exists()
 
 

@@ -85,11 +85,14 @@ def main(args) -> int:
 
     from ..runs.spec import MAX_GENERATED_MAPS, SEED_LIMIT
 
-    if not 1 <= args.count <= MAX_GENERATED_MAPS:
-        raise UsageError(f"--count must be in 1..{MAX_GENERATED_MAPS:,} (maps per family), got "
-                         f"{args.count}")
-    if not 0 <= args.root_seed < SEED_LIMIT:
-        raise UsageError(f"--root-seed must be in [0, 2**63), got {args.root_seed}")
+    if args.count < 1:
+        raise UsageError(f"--count must be >= 1, got {args.count}")
+    if args.count > MAX_GENERATED_MAPS:
+        raise UsageError(f"--count {args.count}: at most {MAX_GENERATED_MAPS:,} maps per family")
+    if args.root_seed < 0:
+        raise UsageError(f"--root-seed must be >= 0, got {args.root_seed}")
+    if args.root_seed >= SEED_LIMIT:
+        raise UsageError(f"--root-seed {args.root_seed}: too large; a root seed must be below 2**63")
     constraints = constraints_for(*parse_size(args.size))
     check_out_dir(args.out)
     families = list(dict.fromkeys(args.family)) if args.family else None
