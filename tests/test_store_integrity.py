@@ -50,47 +50,76 @@ def tiny_store(tmp_path):
     return spec_file, store, path, key, task, path.read_bytes()
 
 
-def same_table(a, b) -> bool:
-    """The same columns, types and values (NaN equal to NaN, unlike pyarrow's Table.equals)."""
-    return a.schema.names == b.schema.names and a.schema.types == b.schema.types and \
-        a.to_pandas().equals(b.to_pandas())
+def flipped(good: bytes, offset: int) -> bytes:
+    damaged = bytearray(good)
+    damaged[offset] ^= 0xFF
+    return bytes(damaged)
 
 
 def test_flipping_any_byte_of_a_partition_never_reads_as_a_wrong_number(tiny_store, capsys):
     """Flip each byte of the partition in turn (XOR 0xFF): the store either reads the clean
-    table or raises BadPartition naming the file (then a rerun recomputes it, and --as-stored
-    refuses it by name: tested below); it never returns other numbers."""
-    _, store, path, key, task, good = tiny_store
+    table or raises BadPartition naming the file; it never returns other numbers. Then, through
+    the engine, every 50th flip: a rerun gives the clean table (recomputing a damaged partition)
+    and --as-stored either gives the clean table or refuses, naming the file."""
+    spec_file, store, path, key, task, good = tiny_store
     parts = store / "parts"
     clean = read_partition(parts, key, task.seeds)
-    counts = {"tried": 0, "read clean": 0, "detected": 0, "silently wrong": 0}
+    clean_frame = clean.to_pandas()
+    store_counts = {"tried": 0, "detected": 0, "read clean": 0, "silently wrong": 0}
     wrong = []
     for offset in range(len(good)):
-        damaged = bytearray(good)
-        damaged[offset] ^= 0xFF
-        path.write_bytes(bytes(damaged))
-        counts["tried"] += 1
+        path.write_bytes(flipped(good, offset))
+        store_counts["tried"] += 1
         try:
             check_partition(parts, key, task.seeds)
             table = read_partition(parts, key, task.seeds)
         except BadPartition as bad:
             assert bad.path == path
-            counts["detected"] += 1
+            store_counts["detected"] += 1
             continue
-        if same_table(table, clean):
-            counts["read clean"] += 1
+        if table.schema == clean.schema and table.to_pandas().equals(clean_frame):
+            store_counts["read clean"] += 1
         else:
-            counts["silently wrong"] += 1
+            store_counts["silently wrong"] += 1
+            wrong.append(offset)
+
+    spec = parse_spec(yaml.safe_load(spec_file.read_text()), spec_file)
+    path.write_bytes(good)
+    clean_table = engine.run_sweep(spec, store, jobs=1).table()
+    engine_counts = {"tried": 0, "recomputed": 0, "refused": 0, "clean": 0, "silently wrong": 0}
+    for offset in range(0, len(good), 50):
+        engine_counts["tried"] += 1
+        path.write_bytes(flipped(good, offset))
+        try:
+            as_stored = engine.sweep_as_stored(store, spec).table()
+        except StoreError as refused:
+            assert str(path) in str(refused)
+            engine_counts["refused"] += 1
+        else:
+            engine_counts["clean" if as_stored.equals(clean_table) else "silently wrong"] += 1
+        assert path.read_bytes() == flipped(good, offset), "--as-stored wrote a partition"
+        capsys.readouterr()
+        rerun = engine.run_sweep(spec, store, jobs=1).table()
+        if "recomputing" in capsys.readouterr().err:
+            engine_counts["recomputed"] += 1
+        if not rerun.equals(clean_table):
+            engine_counts["silently wrong"] += 1
             wrong.append(offset)
     path.write_bytes(good)
     with capsys.disabled():
-        print(f"\nbyte-flip fuzz of one {len(good)}-byte partition: {counts['tried']} flips tried, "
-              f"{counts['detected']} detected (recomputed on a rerun, refused by name with "
-              f"--as-stored), {counts['read clean']} read as the clean table (harmless bytes: "
-              f"statistics, padding), {counts['silently wrong']} silently wrong")
-    assert counts["tried"] == len(good) > 5000
-    assert counts["detected"] > counts["tried"] // 2  # the check does find damage
-    assert wrong == []
+        print(f"\nbyte-flip fuzz of one {len(good)}-byte partition: at the store, "
+              f"{store_counts['tried']} flips tried, {store_counts['detected']} detected as damaged, "
+              f"{store_counts['read clean']} read as the clean table (bytes that change no value: "
+              f"statistics, magic, padding), {store_counts['silently wrong']} silently wrong; "
+              f"through the engine, every 50th flip ({engine_counts['tried']}): "
+              f"{engine_counts['recomputed']} recomputed by a rerun, {engine_counts['refused']} "
+              f"refused by name with --as-stored, {engine_counts['clean']} clean as stored, "
+              f"{engine_counts['silently wrong']} silently wrong")
+    assert store_counts["tried"] == len(good) > 5000
+    assert store_counts["detected"] > store_counts["tried"] // 2  # the check does find damage
+    assert engine_counts["refused"] > 0 and engine_counts["recomputed"] > 0
+    assert engine_counts["refused"] + engine_counts["clean"] == engine_counts["tried"]
+    assert wrong == [] and engine_counts["silently wrong"] == 0
 
 
 def data_page_flip(good: bytes, path: Path, key, task) -> int:
