@@ -161,6 +161,9 @@ def test_batch_runner_refuses_a_bad_parameter_before_any_kernel(tmp_path):
         assert time.perf_counter() - started < 60
     assert not (tmp_path / "notebooks").exists()
     assert (failed.stat().st_mtime_ns if failed.exists() else None) == before
+    for path in reproduce.notebooks():  # no -p: nothing to refuse
+        reproduce.check_given(path, {})
+    reproduce.check_given(NOTEBOOKS_DIR / "fig4_learning_curve.ipynb", {"n_seeds": 20})
 
 
 def test_batch_runner_reruns_a_notebook_elsewhere(tmp_path):

@@ -102,6 +102,8 @@ def check_given(path: Path, parameters: dict) -> None:
     has the type its parameters cell declares (ValueError naming the notebook otherwise)."""
     from . import ParameterError, check_parameters
 
+    if not parameters:
+        return
     check_names(path, parameters)
     known = papermill.inspect_notebook(str(path))
     namespace = {"__annotations__": {name: known[name]["inferred_type_name"] for name in parameters},

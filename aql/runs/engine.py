@@ -575,8 +575,9 @@ def read_manifest(root: Path) -> dict:
 
 
 def _recorded_point(entry: dict) -> tuple:
-    """What identifies a manifest's point, whatever the code: map, reading, options, algorithm."""
-    return (entry.get("map"), entry.get("map_sha"), entry.get("reading"),
+    """What identifies a manifest's point, whatever the code: map name, reading, options,
+    algorithm (not the map's hash: the map's text as the code writes it may have changed)."""
+    return (entry.get("map"), entry.get("reading"),
             json.dumps(entry.get("options"), sort_keys=True, default=str), entry.get("algorithm"))
 
 
