@@ -7,7 +7,9 @@ from __future__ import annotations
 import errno
 import os
 import re
+import shutil
 import signal
+import subprocess
 import time
 
 import pytest
@@ -102,8 +104,6 @@ def test_parts_replaced_by_a_file_is_one_line(tmp_path, capsys):
                                     "episodes": 5}))
     store = tmp_path / "store"
     assert main(["sweep", str(spec), "--out", str(store), "--quiet", "--jobs", "1"]) == 0
-    import shutil
-
     shutil.rmtree(store / "parts")
     (store / "parts").write_text("not a folder")
     one_line_error(capsys, main(["sweep", str(spec), "--out", str(store), "--quiet"]),
@@ -166,3 +166,45 @@ def test_a_bool_is_not_an_action():
         with pytest.raises(ValueError, match="action must be 0..3"):
             env.step(action)
     env.step(1)
+
+
+def self_signed(folder):
+    """A throwaway certificate for 127.0.0.1 (its own CA), made with openssl."""
+    key, cert = folder / "key.pem", folder / "cert.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key),
+                    "-out", str(cert), "-days", "1", "-subj", "/CN=127.0.0.1",
+                    "-addext", "subjectAltName=IP:127.0.0.1"], check=True, capture_output=True)
+    return str(cert), str(key)
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="needs openssl to make a certificate")
+def test_a_tls_scheduler_is_reached_with_dasks_security_config(tmp_path, capsys):
+    """The README's TLS recipe: a scheduler that requires TLS, and the client's certificates in
+    Dask's configuration (distributed.comm.tls.*): the same table as local processes give."""
+    import dask
+    from distributed import LocalCluster
+    from distributed.security import Security
+
+    cert, key = self_signed(tmp_path)
+    security = Security(tls_ca_file=cert, tls_scheduler_cert=cert, tls_scheduler_key=key,
+                        tls_worker_cert=cert, tls_worker_key=key, tls_client_cert=cert,
+                        tls_client_key=key, require_encryption=True)
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tls://",
+                           host="127.0.0.1", security=security, dashboard_address=None,
+                           silence_logs=40)
+    try:
+        assert cluster.scheduler_address.startswith("tls://127.0.0.1:")
+        one_line_error(capsys, main(run_args(tmp_path / "no.csv", "--scheduler",
+                                             cluster.scheduler_address)),
+                       "TLS needs Dask's security configuration")
+        plain = cluster.scheduler_address.replace("tls://", "tcp://")
+        one_line_error(capsys, main(run_args(tmp_path / "no.csv", "--scheduler", plain)),
+                       "cannot reach a Dask scheduler there")
+        config = {"distributed.comm.tls.ca-file": cert, "distributed.comm.tls.client.cert": cert,
+                  "distributed.comm.tls.client.key": key, "distributed.comm.require-encryption": True}
+        with dask.config.set(config):
+            assert main(run_args(tmp_path / "tls.csv", "--scheduler", cluster.scheduler_address)) == 0
+    finally:
+        cluster.close()
+    assert main(run_args(tmp_path / "plain.csv")) == 0
+    assert (tmp_path / "tls.csv").read_bytes() == (tmp_path / "plain.csv").read_bytes()

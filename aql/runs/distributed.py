@@ -69,11 +69,27 @@ def connect(scheduler: str, jobs: int):
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=None, silence_logs=40)
         return Client(cluster), cluster
+    if scheduler.startswith("tls://"):
+        check_tls_config(scheduler)
     try:
         return Client(scheduler, timeout="10s"), None
     except (OSError, ValueError, TypeError) as error:
         raise StoreError(f"--scheduler {scheduler}: cannot reach a Dask scheduler there "
                          f"({error.__class__.__name__}: {error})") from None
+
+
+def check_tls_config(scheduler: str) -> None:
+    """StoreError unless Dask's configuration gives the client a CA file, a certificate and a
+    key (what a ``tls://`` address needs)."""
+    from distributed.security import Security
+
+    from .store import StoreError
+
+    security = Security()
+    if not (security.tls_ca_file and security.tls_client_cert and security.tls_client_key):
+        raise StoreError(f"--scheduler {scheduler}: TLS needs Dask's security configuration: "
+                         "distributed.comm.tls.ca-file, distributed.comm.tls.client.cert and "
+                         "distributed.comm.tls.client.key (README, 'Dask')")
 
 
 def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprint: str,
