@@ -74,7 +74,8 @@ def small_reference(tmp_path_factory):
     ({"options": {"reblame": ["sometimes"]}}, r"options.reblame: reblame must be one of"),
     ({"options": {"alpha": ["high"]}}, r"options.alpha: alpha must be float"),
     ({"options": {"learning_rate": [0.5]}}, r"options.learning_rate: unknown option 'learning_rate'"),
-    ({"options": {"p_min": 0.95}}, r"options.p_min: p_min must be below p_max"),
+    ({"options": {"p_min": 0.95}}, r"combination .* is invalid: p_min must be below p_max, got p_min=0.95 >= p_max=0.9"),
+    ({"options": {"p_min": 0.9, "p_max": 0.1}}, r"p_min must be below p_max, got p_min=0.9 >= p_max=0.1"),
     ({"options": {"p_min": [0.5], "p_max": [0.4]}}, r"a combination of the readings and options is invalid: p_min must be below p_max"),
     ({"readings": [{"name": "a", "fail_ends_episode": [True, False]}]}, r"readings\[0\].fail_ends_episode: a reading sets one value"),
     ({"readings": [{"fail_ends_episode": False}]}, r"readings\[0\]: expected a mapping with a name"),
@@ -407,3 +408,17 @@ def test_an_environments_own_rules_override_the_readings():
     spec = parse_spec(dict(SMALL, maps=[{"gym": {"id": "CliffWalking-v1"}}], readings=[{"name": "default"}],
                            options={}))
     assert {p.config.fail_ends_episode for p in spec.points()} == {False}
+
+
+def test_a_key_given_twice_is_refused_naming_it_and_its_lines(tmp_path):
+    path = tmp_path / "spec.yaml"
+    path.write_text("maps: [fig3_reconstruction]\nalgorithms: [ql]\nseeds: 0-1\nseeds: 0-3\n")
+    with pytest.raises(SpecError, match=r"spec.yaml:4:1: not valid YAML \(key 'seeds' is given "
+                                        r"twice \(first on line 3\)"):
+        load_spec(path)
+    path.write_text("maps: [fig3_reconstruction]\nalgorithms: [ql]\nseeds: 0-1\n"
+                    "options: {alpha: 0.5, alpha: 0.9}\n")
+    with pytest.raises(SpecError, match=r"spec.yaml:4:\d+: .*key 'alpha' is given twice"):
+        load_spec(path)
+    path.write_text("maps: [fig3_reconstruction]\nalgorithms: [ql]\nseeds: 0-1\n")
+    assert load_spec(path).seeds == (0, 1)

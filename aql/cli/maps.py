@@ -83,10 +83,16 @@ def check_out_dir(out: Path) -> None:
 def main(args) -> int:
     from ..world.mapgen import MapGenerationError, generate
 
+    from ..runs.spec import MAX_GENERATED_MAPS, SEED_LIMIT
+
     if args.count < 1:
         raise UsageError(f"--count must be >= 1, got {args.count}")
+    if args.count > MAX_GENERATED_MAPS:
+        raise UsageError(f"--count {args.count}: at most {MAX_GENERATED_MAPS:,} maps per family")
     if args.root_seed < 0:
         raise UsageError(f"--root-seed must be >= 0, got {args.root_seed}")
+    if args.root_seed >= SEED_LIMIT:
+        raise UsageError(f"--root-seed {args.root_seed}: too large; a root seed must be below 2**63")
     constraints = constraints_for(*parse_size(args.size))
     check_out_dir(args.out)
     families = list(dict.fromkeys(args.family)) if args.family else None

@@ -23,7 +23,9 @@ What it guarantees:
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 import signal
 import sys
 import threading
@@ -37,6 +39,7 @@ from .store import (
     BadPartition,
     StoreError,
     check_partition,
+    has_partitions,
     locked,
     read_partition,
     remove_temporaries,
@@ -78,8 +81,9 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
     from .records import episode_arrays, run_row
 
     if _code_fingerprint() != fingerprint:
-        raise RuntimeError("this worker's aql code differs from the client's; install the same "
-                           "version on every worker")
+        raise StoreError(f"a worker's aql code differs from the client's (result code "
+                         f"{_code_fingerprint()[:12]} against {fingerprint[:12]}); install the "
+                         "same version on every worker")
     started = time.perf_counter()
     rows = []
     run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
@@ -183,7 +187,7 @@ def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: st
             _kill(pool)
             failures += 1
             if failures > retries:
-                raise RuntimeError(f"a worker process died {failures} times; {len(pending)} "
+                raise StoreError(f"a worker process died {failures} times; {len(pending)} "
                                    "tasks are not done (every finished task is kept: rerun "
                                    "to go on)") from None
             print(f"aql: a worker process died; restarting the workers for the "
@@ -204,6 +208,7 @@ class Sweep:
     points: list  # [Point]
     keys: list  # [[task key, ...] per point]
     tasks: dict  # key -> Task
+    recompute: bool = True  # False (read as stored): a bad partition is refused, not recomputed
 
     @property
     def parts(self) -> Path:
@@ -227,6 +232,9 @@ class Sweep:
         try:
             return read_partition(self.parts, key, task.seeds, columns)
         except BadPartition as bad:  # damaged after the sweep checked it: compute it again
+            if not self.recompute:
+                raise StoreError(f"{bad}; read as stored, nothing is computed: rerun the sweep "
+                                 "without --as-stored to recompute it") from None
             print(f"aql: {bad}; recomputing", file=sys.stderr)
             compute_task(task, key, str(self.parts), _code_fingerprint())
             return read_partition(self.parts, key, task.seeds, columns)
@@ -321,10 +329,15 @@ def plan(spec: Spec):
 def _manifest(spec: Spec, points, keys) -> dict:
     return {
         "name": spec.name, "spec_file": spec.path, "spec": spec.text, "code": code_fingerprint(),
-        "points": [{"map": p.source.name, "map_sha": p.source.sha, "family": p.source.family,
-                    "reading": p.reading, "options": dict(p.options), "algorithm": p.algorithm,
-                    "tasks": k} for p, k in zip(points, keys)],
+        "points": [_manifest_point(p, k) for p, k in zip(points, keys)],
     }
+
+
+def _manifest_point(point, keys) -> dict:
+    """A grid point as the manifest records it, with its task keys."""
+    return {"map": point.source.name, "map_sha": point.source.sha, "family": point.source.family,
+            "reading": point.reading, "options": dict(point.options), "algorithm": point.algorithm,
+            "tasks": keys}
 
 
 def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None,
@@ -333,8 +346,9 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
 
     ``jobs``: worker processes (default: every core). ``scheduler``: None for
     local processes, ``"local"`` for an in-process Dask LocalCluster of
-    ``jobs`` workers, or a Dask scheduler address (``tcp://host:8786``; its
-    workers must see ``out`` at the same path). ``out`` None: a temporary
+    ``jobs`` workers on 127.0.0.1, or a Dask scheduler address (``tcp://host:8786``,
+    ``tls://host:8786``; its workers must see ``out`` at the same path; see
+    :mod:`aql.runs.distributed` for what a scheduler exposes). ``out`` None: a temporary
     folder (nothing kept). ``progress(done_runs, total_runs)`` as tasks finish.
     """
     if out is None:
@@ -346,6 +360,10 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
         holder, root = None, Path(out)
         if root.exists() and not root.is_dir():
             raise StoreError(f"{root}: exists and is not a folder")
+    if scheduler is not None:
+        from .distributed import check_scheduler
+
+        check_scheduler(scheduler)
     jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
         raise StoreError(f"jobs must be >= 1, got {jobs}")
@@ -353,7 +371,27 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
     points, keys, tasks = plan(spec)
     check_tasks_fit(tasks.values())
     fingerprint = _code_fingerprint()
+    made = None if holder is not None else first_missing(root)
+    new_files = [root / name for name in ("manifest.json", ".lock") if not (root / name).exists()]
+    try:
+        return _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, tasks,
+                             fingerprint)
+    except BaseException:
+        if holder is None and not has_partitions(root):  # remove what this sweep made
+            if made is not None:
+                shutil.rmtree(made, ignore_errors=True)  # the store and the folders made for it
+            for path in new_files:
+                path.unlink(missing_ok=True)
+        raise
+
+
+def _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, tasks,
+                  fingerprint) -> Sweep:
+    """:func:`run_sweep`'s work once the plan is made: the lock, the manifest, the tasks."""
     parts = root / "parts"
+    if parts.exists() and not parts.is_dir():
+        raise StoreError(f"{parts}: is not a folder (a damaged store); move {root} away or "
+                         "write elsewhere")
     with locked(root):
         write_json(root / "manifest.json", _manifest(spec, points, keys))
         remove_temporaries(parts)
@@ -392,18 +430,40 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
     return sweep
 
 
+def first_missing(path: Path) -> Path | None:
+    """The outermost folder of ``path`` that does not exist yet (what making it would create)."""
+    path = Path(path).absolute()
+    if path.exists():
+        return None
+    while not path.parent.exists():
+        path = path.parent
+    return path
+
+
 def check_tasks_fit(tasks) -> None:
-    """Refuse, before anything runs, a task whose single run could not fit in memory (a huge
-    greedy_cap or number of episodes): the ConfigError names the parameters."""
+    """Refuse, before anything runs, a task whose single run or whose batch of runs could not fit
+    in memory (a huge greedy_cap or number of episodes), or more than
+    :data:`~aql.runs.spec.MAX_EPISODES` episodes per run: the ConfigError names the parameters."""
+    from ..config import ConfigError
     from .experiment import check_memory, run_bytes
+    from .spec import MAX_EPISODES
 
     seen = set()
     for task in tasks:
-        sizes = (task.config.episodes, task.config.greedy_cap, task.source.n_states)
-        if sizes not in seen:
-            seen.add(sizes)
-            check_memory(run_bytes(task.config, task.source.n_states),
-                         f"one run (episodes={task.config.episodes}, greedy_cap={task.config.greedy_cap})")
+        sizes = (task.config.episodes, task.config.greedy_cap, task.source.n_states,
+                 len(task.seeds), len(task.record_episodes))
+        if sizes in seen:
+            continue
+        seen.add(sizes)
+        episodes = task.config.episodes
+        if episodes > MAX_EPISODES:
+            raise ConfigError(f"episodes={episodes}: at most {MAX_EPISODES:,} episodes per run")
+        check_memory(run_bytes(task.config, task.source.n_states),
+                     f"one run (episodes={episodes}, greedy_cap={task.config.greedy_cap})")
+        arrays = len(task.record_episodes) + 2 * len(task.tracked_pairs or ())
+        check_memory(len(task.seeds) * arrays * episodes * 8 * 2,  # its rows, then its table
+                     f"one task of {len(task.seeds)} seeds x {episodes} episodes with "
+                     f"{arrays} per-episode arrays (fewer seeds per task: batch_seeds)")
 
 
 def _is_done(parts, key, task) -> bool:
@@ -469,30 +529,67 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
 def sweep_as_stored(root: str | Path, spec: Spec) -> Sweep:
     """The sweep of ``spec`` in the store ``root`` with the task keys its manifest recorded, computing
     nothing: the table of the runs as they were computed, even by code that has changed since (each
-    partition is still checked against its key and seeds when read)."""
-    import json
-
+    partition is still checked against its key, seeds and checksums when read, and a bad one is
+    refused by name: nothing is ever recomputed)."""
     root = Path(root)
-    manifest = json.loads((root / "manifest.json").read_text())
-    points, _, tasks_now = plan(spec)
-    recorded = manifest["points"]
+    recorded = read_manifest(root)["points"]
+    points, _, _ = plan(spec)
     if len(recorded) != len(points):
-        raise StoreError(f"{root}: its manifest has {len(recorded)} grid points, the spec {len(points)}")
+        raise StoreError(f"{root}: its manifest has {len(recorded)} grid points, the spec {len(points)}"
+                         " (the store is of another spec)")
     keys, tasks = [], {}
     for point, entry in zip(points, recorded):
-        if (entry["map"], entry["reading"], entry["algorithm"]) != (point.source.name, point.reading, point.algorithm):
-            raise StoreError(f"{root}: its manifest is of another spec (point {entry['map']}, "
-                             f"{entry['reading']}, {entry['algorithm']})")
+        if _recorded_point(entry) != _recorded_point(_manifest_point(point, [])):
+            raise StoreError(f"{root}: its manifest is of another spec (its point {entry.get('map')}, "
+                             f"{entry.get('reading')}, {entry.get('algorithm')}, options "
+                             f"{entry.get('options')} is not the spec's {point.source.name}, "
+                             f"{point.reading}, {point.algorithm}, options {dict(point.options)})")
         batches = spec.tasks_of(point)
         if len(batches) != len(entry["tasks"]):
-            raise StoreError(f"{root}: its manifest's tasks do not match the spec's seeds")
+            raise StoreError(f"{root}: its manifest has {len(entry['tasks'])} tasks for the point "
+                             f"{point.source.name}, {point.reading}, {point.algorithm}; the spec's "
+                             f"{len(spec.seeds)} seeds in batches of {spec.batch_seeds} make "
+                             f"{len(batches)} (other seeds or batch_seeds)")
         keys.append(entry["tasks"])
         for key, task in zip(entry["tasks"], batches):
             tasks.setdefault(key, task)
-    missing = [k for k, t in tasks.items() if not _is_done(root / "parts", k, t)]
-    if missing:
-        raise StoreError(f"{root}: {len(missing)} of {len(tasks)} tasks are not in the store")
-    return Sweep(root, spec, points, keys, tasks)
+    bad = _bad_partitions(root / "parts", tasks)
+    if bad:
+        raise StoreError(f"{len(bad)} of {len(tasks)} tasks cannot be read as stored (nothing is "
+                         f"computed); the first: {bad[0]}")
+    return Sweep(root, spec, points, keys, tasks, recompute=False)
+
+
+def read_manifest(root: Path) -> dict:
+    """A store's manifest; StoreError (one line) if it has none or it is not the engine's JSON."""
+    path = root / "manifest.json"
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(manifest, dict) or not isinstance(manifest.get("points"), list):
+            raise ValueError("no list of points")
+        return manifest
+    except FileNotFoundError:
+        raise StoreError(f"{root}: no manifest.json: not a sweep store") from None
+    except (OSError, ValueError) as error:
+        raise StoreError(f"{path}: not a sweep manifest ({error.__class__.__name__})") from None
+
+
+def _recorded_point(entry: dict) -> tuple:
+    """What identifies a manifest's point, whatever the code: map name, reading, options,
+    algorithm (not the map's hash: the map's text as the code writes it may have changed)."""
+    return (entry.get("map"), entry.get("reading"),
+            json.dumps(entry.get("options"), sort_keys=True, default=str), entry.get("algorithm"))
+
+
+def _bad_partitions(parts: Path, tasks: dict) -> list[BadPartition]:
+    """The tasks' partitions that are missing or fail the footer's check."""
+    bad = []
+    for key, task in tasks.items():
+        try:
+            check_partition(parts, key, task.seeds)
+        except BadPartition as error:
+            bad.append(error)
+    return bad
 
 
 def computing_commit(sweep: Sweep) -> tuple[str, str]:
