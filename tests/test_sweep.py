@@ -422,3 +422,9 @@ def test_a_key_given_twice_is_refused_naming_it_and_its_lines(tmp_path):
         load_spec(path)
     path.write_text("maps: [fig3_reconstruction]\nalgorithms: [ql]\nseeds: 0-1\n")
     assert load_spec(path).seeds == (0, 1)
+
+
+def test_a_generate_block_with_only_counts_the_maps_it_keeps():
+    # 9,000 maps per family would make 36,000 worlds, over the grid's limit; only one is kept
+    spec = parse_spec(dict(SMALL, maps=[{"generate": {"count": 9000, "root_seed": 5, "only": ["walls_001"]}}]))
+    assert [s.name for s in spec.sources] == ["walls_001"]

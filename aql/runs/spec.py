@@ -696,9 +696,11 @@ def check_grid_size(worlds: int, readings, swept, algorithms, n_seeds: int, batc
 
 def _entry_count(entry) -> int:
     """How many worlds an entry of ``maps`` makes, without making them (a glob counts its files
-    later; a generate block its count times its families)."""
+    later; a generate block its count times its families, or the maps it keeps with ``only``)."""
     if isinstance(entry, dict) and isinstance(entry.get("generate"), dict):
         block = entry["generate"]
+        if isinstance(block.get("only"), list) and block["only"]:
+            return len(block["only"])
         count = block.get("count", 1)
         families = block.get("families")
         n_families = len(families) if isinstance(families, list) else 4
