@@ -85,12 +85,44 @@ def output_dirs(output_dir: str = "") -> Outputs:
     return Outputs(root / "data", root / "figures")
 
 
+SIGNIFICANT_DIGITS = 12
+
+
+def rounded(value):
+    """A float kept to :data:`SIGNIFICANT_DIGITS` significant digits (other values as they are).
+
+    numpy's vectorised ``exp``, ``log`` and sums dispatch to different instructions on different
+    CPUs (AVX2, AVX-512, none), which can change a result's last digit or two; 12 of a double's
+    15-17 digits survive that, so a data file written from them is the same on any machine.
+    """
+    if isinstance(value, float) and math.isfinite(value):  # numpy's float64 is a float too
+        return float(f"{value:.{SIGNIFICANT_DIGITS}g}")
+    return value
+
+
+def rounded_table(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with every float, in float columns and in mixed (object) columns, :func:`rounded`."""
+    table = table.copy()
+    for column in table.columns:
+        values = table[column]
+        if pd.api.types.is_float_dtype(values.dtype):
+            table[column] = values.map(rounded, na_action="ignore").astype(values.dtype)
+        elif values.dtype == object:
+            table[column] = values.map(rounded)
+    return table
+
+
 def write_data(name: str, table: pd.DataFrame, parameters: dict, output_dir: str = "") -> Path:
-    """Write ``data/<name>.csv`` and its JSON sidecar (parameters, versions, code commit)."""
+    """Write ``data/<name>.csv`` and its JSON sidecar (parameters, versions, code commit).
+
+    Floats are written at :data:`SIGNIFICANT_DIGITS` significant digits (:func:`rounded`), so the
+    file does not change with the CPU that computed it; the run records (Parquet, ``aql run``)
+    keep every bit.
+    """
     folder = output_dirs(output_dir).data
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.csv"
-    table.to_csv(path, index=False, lineterminator="\n")
+    rounded_table(table).to_csv(path, index=False, lineterminator="\n")
     write_sidecar(path, parameters)
     return path
 
