@@ -90,7 +90,7 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
             row[f"episode_{name}"] = values
         rows.append(row)
     columns = {name: [row.get(name) for row in rows] for name in _ordered_names(rows)}
-    table = pa.table({name: _column(values) for name, values in columns.items()})
+    table = nan_to_null(pa.table({name: _column(values) for name, values in columns.items()}))
     write_partition(Path(parts), key, task.seeds, table)
     return key, len(task.seeds), time.perf_counter() - started
 
@@ -110,6 +110,25 @@ def _column(values):
     if values and isinstance(values[0], np.ndarray):
         return pa.array([np.asarray(v) for v in values])
     return pa.array(values)
+
+
+def nan_to_null(table):
+    """``table`` with every float NaN of its scalar columns a null.
+
+    A run's NaN means "none" (never converged, no goal reached, never updated). Stored as NaN,
+    DuckDB and polars count it as a number (their median of ``convergence_stable`` is not pandas');
+    a null is missing to every reader, and pandas still reads it as NaN.
+    """
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    for i, field in enumerate(table.schema):
+        if pa.types.is_floating(field.type):
+            column = table.column(i)
+            if pc.any(pc.is_nan(column)).as_py():
+                nulled = pc.if_else(pc.is_nan(column), pa.scalar(None, field.type), column)
+                table = table.set_column(i, field, nulled)
+    return table
 
 
 # --- local processes ------------------------------------------------------------------------
@@ -432,7 +451,7 @@ def open_sweep(root: str | Path, spec: Spec) -> Sweep:
 def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 100_000) -> tuple[Path, int]:
     """Write the sweep's per-run table (no per-episode arrays) to ``path`` (default
     ``<store>/runs.parquet``), atomically, in row groups of about ``row_group`` runs (memory stays
-    bounded; large groups compress well); returns (path, rows)."""
+    bounded; large groups compress well), "none" a null (:func:`nan_to_null`); returns (path, rows)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -452,7 +471,7 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
     try:
         for _, table in sweep.task_tables():
             table = table.drop_columns([c for c in table.column_names if c.startswith("episode_")])
-            pending.append(table)
+            pending.append(nan_to_null(table))  # partitions written before nulls were used
             pending_rows += table.num_rows
             rows += table.num_rows
             if pending_rows >= row_group:
