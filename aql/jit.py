@@ -12,12 +12,10 @@ makes the setting take effect.
 from __future__ import annotations
 
 import hashlib
-import os
-from pathlib import Path
 
 import numba
 
-PACKAGE_DIR = Path(__file__).resolve().parent
+from .paths import CACHE_DIR, PACKAGE_DIR
 COMPILED_MODULES = ("config", "learners/equations", "world/transitions", "learners/protocol")
 
 
@@ -29,5 +27,4 @@ def source_fingerprint(modules=COMPILED_MODULES) -> str:
     return digest.hexdigest()
 
 
-_base = Path(os.environ.get("NUMBA_CACHE_DIR") or PACKAGE_DIR / "__pycache__")
-numba.config.CACHE_DIR = str(_base / f"aql-numba-{source_fingerprint()[:16]}")
+numba.config.CACHE_DIR = str(CACHE_DIR / f"aql-numba-{source_fingerprint()[:16]}")

@@ -1,18 +1,30 @@
-"""Every path the project writes or reads, built from the package's own location.
+"""Every path the project writes or reads, built from one root.
 
-Notebooks and scripts therefore run from any working directory. Sweep stores
-(large, not committed) go under ``build/sweeps/`` or ``$AQL_STORE``.
+The root is ``$AQL_HOME`` when set. Otherwise, in the repository's checkout (the package next to
+its ``pyproject.toml``, as ``pip install -e .`` leaves it) it is the checkout, from any working
+directory; in an installed copy (``pip install aql-park2008``) it is the working directory, so
+data, figures, executed notebooks, sweep stores and numba's cache never land in site-packages.
+Notebooks and scripts therefore run from any working directory. Sweep stores (large, not
+committed) go under ``build/sweeps/`` or ``$AQL_STORE``.
 """
 
 import os
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
-ROOT = PACKAGE_DIR.parent
+CHECKOUT = PACKAGE_DIR.parent if (PACKAGE_DIR.parent / "pyproject.toml").is_file() \
+    and (PACKAGE_DIR.parent / "notebooks").is_dir() else None  # None: an installed copy
+ROOT = Path(os.environ["AQL_HOME"]).expanduser().resolve() if os.environ.get("AQL_HOME") \
+    else CHECKOUT or Path.cwd().resolve()
 MAPS_DIR = PACKAGE_DIR / "maps"
 PAPER_MAP = MAPS_DIR / "fig3_reconstruction.txt"
 DATA_DIR = ROOT / "data"
 SWEEPS_DIR = DATA_DIR / "sweeps"  # the studies' specs and their committed tables
 FIGURES_DIR = ROOT / "figures"
-NOTEBOOKS_DIR = ROOT / "notebooks"
+NOTEBOOKS_DIR = ROOT / "notebooks"  # where executed notebooks go
+# The notebooks as written: the checkout's own, or the copies an installed package carries.
+NOTEBOOK_SOURCES = CHECKOUT / "notebooks" if CHECKOUT else PACKAGE_DIR / "_notebooks"
 STORE_DIR = Path(os.environ.get("AQL_STORE") or ROOT / "build" / "sweeps")
+# numba's compiled code: beside the package in a checkout (as before), under the root otherwise.
+CACHE_DIR = Path(os.environ.get("NUMBA_CACHE_DIR")
+                 or (PACKAGE_DIR / "__pycache__" if CHECKOUT else ROOT / "build" / "numba-cache"))

@@ -8,7 +8,8 @@ import subprocess
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from .paths import ROOT
+from .extras import DISTRIBUTION  # aql's name on PyPI, "aql" being taken
+from .paths import CHECKOUT
 
 PACKAGES = ("aql", "numpy", "numba", "pandas", "matplotlib", "papermill")
 
@@ -17,7 +18,7 @@ def package_versions() -> dict[str, str]:
     found = {}
     for name in PACKAGES:
         try:
-            found[name] = version(name)
+            found[name] = version(DISTRIBUTION if name == "aql" else name)
         except PackageNotFoundError:
             found[name] = "not installed"
     found["python"] = platform.python_version()
@@ -32,16 +33,19 @@ def code_commit() -> str:
 
     Not HEAD: a commit that only adds regenerated outputs does not change
     it, so regenerating on a clean checkout writes the same sidecar.
-    '+dirty' if that code has uncommitted changes; 'unknown' outside git.
+    '+dirty' if that code has uncommitted changes; 'unknown' outside git or for an installed
+    copy (whose working directory may be another project's repository).
     """
+    if CHECKOUT is None:
+        return "unknown"
     try:
         commit = subprocess.run(
-            ["git", "log", "-1", "--format=%H", "--", *CODE_PATHS], cwd=ROOT,
+            ["git", "log", "-1", "--format=%H", "--", *CODE_PATHS], cwd=CHECKOUT,
             capture_output=True, text=True, check=True,
         ).stdout.strip()
         dirty = subprocess.run(
             ["git", "status", "--porcelain", "--untracked-files=no", "--", *CODE_PATHS],
-            cwd=ROOT, capture_output=True, text=True, check=True,
+            cwd=CHECKOUT, capture_output=True, text=True, check=True,
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"

@@ -56,6 +56,13 @@ def main(argv: list[str] | None = None) -> int:
     except known as error:
         print(f"aql: error: {error}", file=sys.stderr)
         return 2
+    except ModuleNotFoundError as error:  # an optional part not installed: name its extra
+        from ..extras import missing_extra
+
+        if missing_extra(error) is None:
+            raise
+        print(f"aql: error: {missing_extra(error)}", file=sys.stderr)
+        return 2
     except ValueError as error:  # a spec, store or map generation problem: one line too
         if type(error).__name__ in ("SpecError", "StoreError", "MapGenerationError"):
             print(f"aql: error: {error}", file=sys.stderr)

@@ -29,12 +29,17 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-import nbformat
-import papermill
 import yaml
 
-from . import PROGRESS_FILE_VARIABLE
-from ..paths import NOTEBOOKS_DIR, ROOT
+from ..extras import require
+
+require("papermill", "nbformat", "ipykernel")  # the notebooks extra; the CLI names it if missing
+
+import nbformat  # noqa: E402
+import papermill  # noqa: E402
+
+from . import PROGRESS_FILE_VARIABLE  # noqa: E402
+from ..paths import NOTEBOOK_SOURCES, NOTEBOOKS_DIR, ROOT  # noqa: E402
 
 FAILED_DIR = ROOT / "build" / "failed"
 KEPT_PAPERMILL_KEYS = ("parameters", "default_parameters")
@@ -50,7 +55,7 @@ ORDER = ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
 
 def notebooks() -> list[Path]:
     """Every notebook, in :data:`ORDER`."""
-    found = sorted(NOTEBOOKS_DIR.glob("*.ipynb"))
+    found = sorted(NOTEBOOK_SOURCES.glob("*.ipynb"))
     rank = {name: i for i, name in enumerate(ORDER)}
     return sorted(found, key=lambda p: (rank.get(p.stem, len(ORDER)), p.stem))
 
