@@ -89,3 +89,32 @@ def test_nan_to_null_leaves_numbers_and_other_columns_alone():
     assert out.column("x").to_pylist() == [1.5, None, None]
     assert out.column("n").to_pylist() == [1, 2, 3] and out.column("s").to_pylist() == ["a", "b", "c"]
     assert out.schema == table.schema
+
+
+# --- the codebook, data/README.md -------------------------------------------------------------
+
+def test_the_codebook_is_rendered_from_the_code():
+    from aql.runs import codebook
+
+    assert codebook.CODEBOOK.read_text(encoding="utf-8") == codebook.render(), \
+        "data/README.md is out of date: run python -m aql.runs.codebook"
+
+
+@pytest.mark.parametrize("path", TABLES, ids=lambda p: p.name)
+def test_every_column_of_a_committed_table_is_in_the_codebook(path):
+    from aql.runs import codebook
+
+    names = codebook.documented(path.name)
+    text = codebook.CODEBOOK.read_text(encoding="utf-8")
+    missing = [c for c in pq.read_schema(path).names if not codebook.matches(c, names)]
+    assert not missing, f"{path.name}: columns not in data/README.md: {missing}"
+    for name in names:
+        assert f"| `{name}` |" in text, name
+
+
+def test_the_codebook_matches_pair_columns_and_nothing_else():
+    from aql.runs.codebook import matches
+
+    assert matches("updates_394_1", ["updates_<s>_<a>"])
+    assert matches("q_67_1_sd", ["q_<s>_<a>_sd"])
+    assert not matches("q_67_1_sd", ["q_<s>_<a>"]) and not matches("updates_x_1", ["updates_<s>_<a>"])
