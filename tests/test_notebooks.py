@@ -227,3 +227,76 @@ def test_the_readme_numbers_are_those_of_the_data_files():
     assert blocks, "the README has no rendered blocks"
     _, changed = readme.update(text)
     assert not changed, f"out of date: {changed} (run python -m aql.notebook.readme)"
+
+
+# --- notebooks that open clean ----------------------------------------------------------------
+
+def _prose_share(source: str) -> float:
+    """The share of a code cell's source taken by a ``markdown("...")`` call on literal text."""
+    import ast
+
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return 0.0
+    share = 0.0
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "markdown" and node.args \
+                and isinstance(node.args[0], (ast.Constant, ast.JoinedStr, ast.BinOp)):
+            share = max(share, len(ast.get_source_segment(source, node) or "") / max(len(source), 1))
+    return share
+
+
+def test_every_notebook_has_the_same_kernelspec():
+    # JupyterLab rewrites a bare "Python 3" on save, so opening such a notebook dirtied git
+    for path in reproduce.notebooks():
+        spec = nbformat.read(path, as_version=4).metadata.kernelspec
+        assert dict(spec) == {"display_name": "Python 3 (ipykernel)", "language": "python",
+                              "name": "python3"}, path.name
+
+
+def test_the_verdict_is_linked_right_after_what_to_look_for():
+    for path in reproduce.notebooks():
+        paragraphs = nbformat.read(path, as_version=4).cells[0].source.split("\n\n")
+        link = f"[data/{path.stem}_verdict.md](../data/{path.stem}_verdict.md)"
+        at = [i for i, p in enumerate(paragraphs) if link in p]
+        assert at, f"{path.name}: no link to its verdict in the opening cell"
+        looks = [i for i, p in enumerate(paragraphs) if p.startswith("**What to look for.**")]
+        assert not looks or at[0] == looks[0] + 1, f"{path.name}: the link is not right after 'What to look for'"
+        assert (ROOT / "data" / f"{path.stem}_verdict.md").exists()
+        notebook = nbformat.read(path, as_version=4)
+        assert any(c.cell_type == "markdown" and c.source.startswith("## Verdict") for c in notebook.cells)
+
+
+def test_prose_shown_as_output_is_not_shown_as_source_too():
+    hidden = 0
+    for path in reproduce.notebooks():
+        for cell in nbformat.read(path, as_version=4).cells:
+            if cell.cell_type == "code" and _prose_share(cell.source) > 0.5:
+                assert cell.metadata.get("jupyter", {}).get("source_hidden"), \
+                    f"{path.name}: a markdown(...) cell shows its prose twice: {cell.source[:60]!r}"
+                assert "hide-input" in cell.metadata.get("tags", [])
+                hidden += 1
+    assert hidden  # the stochastic notebook has such cells
+
+
+WHOLE_AS_FLOAT = __import__("re").compile(r".{0,40}\b\d+\.000000\b")
+
+
+def test_every_image_has_alt_text_and_no_count_prints_as_a_float():
+    for path in reproduce.notebooks():
+        for cell in nbformat.read(path, as_version=4).cells:
+            for output in cell.get("outputs", []):
+                data = output.get("data", {})
+                if "image/png" in data:
+                    assert output.get("metadata", {}).get("image/png", {}).get("alt"), path.name
+                for kind in ("text/plain", "text/html"):
+                    found = WHOLE_AS_FLOAT.search("".join(data.get(kind, "")))
+                    assert not found, f"{path.name}: a whole number printed as a float: {found[0]!r}"
+
+
+def test_table_numbers_show_counts_as_integers():
+    from aql.notebook import table_number
+
+    assert table_number(720.0) == "720" and table_number(0.144917123) == "0.144917"
+    assert table_number(float("nan")) == "nan" and table_number(-3.0) == "-3"

@@ -234,11 +234,21 @@ def write_verdict(name: str, verdict, parameters: dict, output_dir: str = ""):
     return shown
 
 
+def table_number(value: float) -> str:
+    """A float as a notebook's tables show it: a whole number as an integer (a count of 720 is
+    ``720``, not pandas' ``720.000000`` beside a share in the same column), else 6 significant
+    digits."""
+    if math.isfinite(value) and value == int(value) and abs(value) < 1e15:
+        return str(int(value))
+    return f"{value:.6g}"
+
+
 def show_whole_tables() -> None:
     """Tables in a notebook's outputs show every cell whole (pandas cuts text at 50 characters by
-    default, and the cut is saved with the notebook)."""
+    default, and the cut is saved with the notebook), and counts as integers (:func:`table_number`)."""
     import pandas as pd
 
     pd.set_option("display.max_colwidth", None)
     pd.set_option("display.max_columns", None)
     pd.set_option("display.width", 200)
+    pd.set_option("display.float_format", table_number)
