@@ -7,7 +7,16 @@ STAMP := $(VENV)/.installed-stamp
 SEEDS ?= 0-999
 STORE ?= build/sweeps
 
-.PHONY: reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic study-statistics
+.PHONY: help reproduce test benchmark lock clean studies study-map-ensemble study-factorial-reconstruction study-factorial-ensemble study-stochastic study-statistics
+
+.DEFAULT_GOAL := help
+
+## This list: every target with the comment above it (a bare `make` shows it and builds nothing).
+help:
+	@echo "make TARGET, where TARGET is one of:"
+	@awk '/^## /{doc = doc (doc ? " " : "") substr($$0, 4); next} \
+	     /^[a-z][a-z0-9-]*:/ {name = $$0; sub(/:.*/, "", name); printf "  %-32s %s\n", name, doc; doc = ""; next} \
+	     {doc = ""}' $(MAKEFILE_LIST)
 
 $(STAMP): environment.txt requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +35,7 @@ reproduce: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest
 
+## The speed benchmark (benchmarks/speed.py): data/benchmark.csv, the README's speed table.
 benchmark: $(STAMP)
 	$(PY) benchmarks/speed.py
 
@@ -65,5 +75,6 @@ lock:
 	{ sed '/^[^#]/,$$d' requirements.lock; build/lock-venv/bin/python -m pip freeze --exclude-editable; } > build/requirements.lock
 	mv build/requirements.lock requirements.lock
 
+## Remove build/: sweep stores, reruns, notebooks that failed.
 clean:
 	rm -rf build

@@ -23,8 +23,35 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+DESCRIPTION = ("aql: Q-learning and the accelerated Q-learning of Park, Kim & Park (2008) on grid "
+               "worlds with fail states. Commands: run, summary, sweep, maps, reproduce; "
+               "'aql COMMAND --help' for each.")
+EXAMPLES = """examples:
+  aql run --algorithm ql --algorithm aql --seeds 0-999 --out runs.csv
+  aql summary runs.csv
+  aql sweep data/sweeps/readings_reconstruction.yaml --out build/sweeps/readings
+  aql maps generate --count 50 --root-seed 7 --out maps/
+  aql reproduce fig3_map
+"""
+
+
+def version() -> str:
+    """aql's version, as installed (pip) or as the checkout's pyproject.toml says."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    from ..extras import DISTRIBUTION
+
+    try:
+        return installed(DISTRIBUTION)
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> Parser:
-    parser = Parser(prog="aql", description=__doc__.splitlines()[0])
+    parser = Parser(prog="aql", description=DESCRIPTION, epilog=EXAMPLES,
+                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"aql {version()}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for name in COMMANDS:
         importlib.import_module(f"{__name__}.{name}").add_parser(commands)
@@ -39,6 +66,9 @@ def main(argv: list[str] | None = None) -> int:
 
         known = (UsageError, ConfigError, MapError)
         argv = sys.argv[1:] if argv is None else list(argv)
+        if argv[:1] in (["--version"], ["-V"]):  # before the commands' imports
+            print(f"aql {version()}")
+            return 0
         if argv[:1] == ["reproduce"]:  # parses its own arguments
             from ..notebook import reproduce
 

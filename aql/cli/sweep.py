@@ -21,7 +21,7 @@ from .progress import ProgressBar
 def add_parser(commands) -> None:
     sweep = commands.add_parser("sweep", help="run a sweep spec (maps x readings x algorithms x "
                                 "seeds) into a resumable store")
-    sweep.add_argument("spec", type=Path, help="a sweep spec (YAML), e.g. data/sweeps/readings.yaml")
+    sweep.add_argument("spec", type=Path, help="a sweep spec (YAML), e.g. data/sweeps/readings_reconstruction.yaml")
     sweep.add_argument("--out", type=Path, required=True, help="the store folder (created)")
     sweep.add_argument("--jobs", type=int, default=None, help="worker processes (default: every core)")
     sweep.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
@@ -62,7 +62,9 @@ def main(args) -> int:
 
         sweep = sweep_as_stored(args.out, spec)
     else:
-        bar = ProgressBar(spec.name, enabled=not args.quiet)
+        # runs computed: grid points that an option cannot change (Q-learning under an option of
+        # the accelerated algorithm alone) share their tasks, so the table has more rows
+        bar = ProgressBar(spec.name, enabled=not args.quiet, unit="runs computed")
         try:
             sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)
         finally:
@@ -87,6 +89,8 @@ def main(args) -> int:
             "computed_by_commit": commit or "the code of this sidecar's code_commit",
         })
     if not args.quiet:
-        print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points ({len(sweep.tasks)} "
-              f"tasks) in {time.perf_counter() - started:.1f} s -> {path}", file=sys.stderr)
+        computed = sum(len(task.seeds) for task in sweep.tasks.values())
+        print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points, from {computed} runs "
+              f"computed in {len(sweep.tasks)} tasks, in {time.perf_counter() - started:.1f} s "
+              f"-> {path}", file=sys.stderr)
     return 0

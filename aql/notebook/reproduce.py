@@ -155,7 +155,17 @@ def echo_progress():
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="aql reproduce", description=__doc__.splitlines()[0])
+    names = [p.stem for p in notebooks()]
+    epilog = ("notebooks, in the order they run (a later one may read an earlier one's data):\n"
+              + "\n".join(f"  {name}" for name in names)
+              + "\n\nexamples:\n  aql reproduce                       # every notebook, in place"
+              "\n  aql reproduce fig3_map fig4_learning_curve"
+              "\n  aql reproduce fig4_learning_curve -p n_seeds 200 --output-dir build/rerun\n")
+    parser = argparse.ArgumentParser(
+        prog="aql reproduce", epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Execute notebooks headlessly through papermill, each in its own kernel. With "
+                    "default parameters an executed notebook replaces the committed one; with -p "
+                    "a rerun writes its notebooks, data and figures under --output-dir.")
     parser.add_argument("names", nargs="*", help="notebooks to run (default: all), e.g. fig4_learning_curve")
     parser.add_argument("-p", "--parameter", nargs=2, action="append", default=[],
                         metavar=("NAME", "VALUE"), help="a parameter for every selected notebook")
