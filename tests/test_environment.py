@@ -215,3 +215,36 @@ def test_license_is_the_mit_license_citation_cff_names():
     text = (ROOT / "LICENSE").read_text()
     assert text.startswith("MIT License\n"), "LICENSE is not the MIT License that CITATION.cff names"
     assert "Copyright (c) 2026 the aql authors" in text
+
+
+def test_citation_cff_prefers_the_paper_and_exports_to_bibtex_that_compiles():
+    citation = yaml.safe_load(CITATION.read_text())
+    preferred = citation["preferred-citation"]
+    paper = next(ref for ref in citation["references"] if ref.get("doi") == PAPER_DOI)
+    assert preferred == paper, "CITATION.cff's preferred-citation is not the paper it lists"
+
+    def strings(value):
+        if isinstance(value, str):
+            yield value
+        elif isinstance(value, dict):
+            for item in value.values():
+                yield from strings(item)
+        elif isinstance(value, list):
+            for item in value:
+                yield from strings(item)
+
+    bare = [text for text in strings(citation) if re.search(r"(?<!\\)&", text)]
+    assert not bare, f"a bare & breaks LaTeX in a BibTeX export: {bare}"
+
+
+def test_no_dead_binder_link_and_a_post_build_that_warms_numba():
+    readme = (ROOT / "README.md").read_text()
+    assert "GITHUB_REPOSITORY" not in readme and "mybinder.org/v2/gh/" not in readme
+    assert "lab/tree/notebooks" in readme  # how to launch it, without the repository's address
+    post_build = BINDER / "postBuild"
+    assert post_build.stat().st_mode & 0o111, "binder/postBuild must be executable"
+    commands = [line for line in post_build.read_text().splitlines() if line.startswith("python")]
+    assert commands == ['python -c "from aql.runs.experiment import warm_up; warm_up()"']
+    from aql.runs.experiment import warm_up  # the name postBuild calls exists
+
+    assert callable(warm_up)
