@@ -95,7 +95,7 @@ def test_spaces_and_the_reconstruction():
     assert env.observation_space == spaces.Discrete(400)
     assert env.action_space == spaces.Discrete(4)
     assert env.unwrapped.grid.source == str(PAPER_MAP)
-    assert env.metadata["render_modes"] == ["ansi"]
+    assert env.metadata["render_modes"] == ["ansi", "rgb_array"]
     obs, info = env.reset(seed=0)
     assert obs == 0 and isinstance(obs, int)  # the paper's state 1 (obs + 1), bottom-left
     assert info["prob"] == 1.0
@@ -268,7 +268,7 @@ def test_env_errors(tmp_path):
         gymnasium.make(ENV_ID, slip=1.5)
     with pytest.raises(ValueError, match="slip_model must be one of uniform, perpendicular"):
         FailGridEnv(slip_model="sideways")
-    with pytest.raises(ValueError, match="render_mode must be None or 'ansi'"):
+    with pytest.raises(ValueError, match="render_mode must be None, 'ansi' or 'rgb_array', got 'human'"):
         FailGridEnv(render_mode="human")
     bad = tmp_path / "bad.txt"
     bad.write_text("S.X\n..G\n")
@@ -596,3 +596,50 @@ def test_run_env_errors(lake4):
                 is_failure=lake4.is_failure)
     with pytest.raises(ConfigError, match="tracked pair"):
         run_env("ql", lake4.env, 0, is_failure=lake4.is_failure, tracked_pairs=((17, 1),))
+
+
+def test_rgb_array_frames_by_hand_and_through_make(tiny_file):
+    env = FailGridEnv(tiny_file, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    size = FailGridEnv.CELL_PIXELS
+    assert frame.shape == (3 * size, 4 * size, 3) and frame.dtype == np.uint8
+    middle = lambda row, column: tuple(frame[row * size + size // 2, column * size + size // 2])  # noqa: E731
+    corner = lambda row, column: tuple(frame[row * size + 2, column * size + 2])  # noqa: E731
+    # the file's rows, top first: "..FG", ".F..", "S..." with the agent on S
+    assert corner(0, 3) == FailGridEnv.COLOURS["G"] and corner(0, 2) == FailGridEnv.COLOURS["F"]
+    assert corner(1, 1) == FailGridEnv.COLOURS["F"] and corner(1, 0) == FailGridEnv.COLOURS["."]
+    assert corner(2, 0) == FailGridEnv.COLOURS["S"] and middle(2, 0) == FailGridEnv.AGENT_COLOUR
+    env.step(EAST)
+    moved = env.render()
+    assert tuple(moved[2 * size + size // 2, size // 2]) == FailGridEnv.COLOURS["S"]
+    assert tuple(moved[2 * size + size // 2, size + size // 2]) == FailGridEnv.AGENT_COLOUR
+
+    from gymnasium.wrappers import RenderCollection
+
+    made = RenderCollection(gymnasium.make(ENV_ID, render_mode="rgb_array"))
+    made.reset(seed=0)
+    made.step(EAST)
+    frames = made.render()
+    assert len(frames) == 2 and frames[0].shape == (20 * size, 20 * size, 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gymnasium.make(ENV_ID, render_mode="rgb_array").unwrapped)
+
+
+def test_max_episode_steps_minus_one_means_no_time_limit():
+    env = gymnasium.make(ENV_ID, max_episode_steps=-1)
+    env.reset(seed=0)
+    assert not any(env.step(SOUTH)[3] for _ in range(MAX_EPISODE_STEPS + 5))
+
+
+def test_reset_and_step_info_have_taxis_keys_and_types():
+    taxi = gymnasium.make("Taxi-v4").unwrapped
+    obs, info = taxi.reset(seed=0)
+    env = FailGridEnv()
+    mine, my_info = env.reset(seed=0)
+    assert type(mine) is type(obs) is int
+    assert set(my_info) == set(info) and type(my_info["prob"]) is type(info["prob"]) is float
+    assert my_info["action_mask"].dtype == info["action_mask"].dtype == np.int8
+    step_info, my_step_info = taxi.step(0)[4], env.step(EAST)[4]
+    assert set(my_step_info) == set(step_info) and type(my_step_info["prob"]) is float

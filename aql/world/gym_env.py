@@ -32,7 +32,7 @@ ENTRY_POINT = "aql.world.gym_env:FailGridEnv"
 # reasonable policy. aql's own learners do not go through it: aql.learners.env_loop.run_env
 # steps the unwrapped environment, bounded by Config.max_steps and Config.greedy_cap.
 MAX_EPISODE_STEPS = 1000
-RENDER_MODES = ("ansi",)
+RENDER_MODES = ("ansi", "rgb_array")
 AGENT_MARK = "A"
 
 
@@ -48,7 +48,18 @@ class FailGridEnv(gymnasium.Env):
     gives -100; both end the episode (``terminated``): the paper's default
     reading, METHOD.md #3 (``fail_ends_episode=True``). Every other move gives 0.
     The environment never sets ``truncated`` itself; ``gymnasium.make`` adds a
-    ``TimeLimit`` of ``max_episode_steps`` (:data:`MAX_EPISODE_STEPS`), which does.
+    ``TimeLimit`` of ``max_episode_steps`` (:data:`MAX_EPISODE_STEPS`, 1,000 actions, the paper's
+    cap on a greedy run), which does. Set another with
+    ``gymnasium.make("aql/FailGrid-v0", max_episode_steps=100_000)`` (the protocol's training
+    limit, ``Config.max_steps``, METHOD.md #9), or ``max_episode_steps=-1`` for no TimeLimit at all.
+
+    ``render_mode="ansi"`` gives the map as text with the agent marked ``A``;
+    ``render_mode="rgb_array"`` an image, ``(rows * 16, columns * 16, 3)`` ``uint8``, top row
+    first (free cells light grey, S green, G gold, F red, the agent a dark blue square), which
+    Gymnasium's ``RecordVideo`` and ``HumanRendering`` wrappers take.
+
+    ``reset`` returns the state and ``{"prob": 1.0, "action_mask": ...}``, and ``step`` the
+    outcome's probability and the mask in ``info``, the keys and types of toy_text's Taxi.
 
     A move off the grid is not an action of that state (the paper's edge states
     have 2 or 3 actions): ``info["action_mask"]`` (``np.int8``, 1 for a valid
@@ -71,7 +82,7 @@ class FailGridEnv(gymnasium.Env):
                  render_mode: str | None = None):
         check_slip(slip, slip_model)
         if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be None or 'ansi', got {render_mode!r}")
+            raise ValueError(f"render_mode must be None, 'ansi' or 'rgb_array', got {render_mode!r}")
         self.grid = load_map(map_file)
         self.world = build_world(self.grid, slip, slip_model)
         self.slip = float(slip)
@@ -130,14 +141,39 @@ class FailGridEnv(gymnasium.Env):
         return bool(next_state != state and self.world.is_fail[next_state])
 
     def render(self):
-        """The map as text, top row first, the agent marked ``A`` (``render_mode="ansi"``)."""
+        """The map, top row first, with the agent: text (``render_mode="ansi"``, the agent marked
+        ``A``) or an RGB image (``render_mode="rgb_array"``, :meth:`frame`)."""
         if self.render_mode is None:
             gymnasium.logger.warn(
-                "render() without a render mode; make the env with render_mode='ansi'")
+                "render() without a render mode; make the env with render_mode='ansi' or 'rgb_array'")
             return None
         if self.s is None:
             raise ResetNeeded("call reset() before render()")
+        if self.render_mode == "rgb_array":
+            return self.frame()
         return render_text(self.grid, self.s, self.lastaction)
+
+    CELL_PIXELS = 16
+    COLOURS = {".": (235, 235, 235), "S": (120, 200, 120), "G": (240, 200, 60), "F": (200, 60, 60)}
+    AGENT_COLOUR = (30, 50, 140)
+    LINE_COLOUR = (160, 160, 160)
+
+    def frame(self) -> np.ndarray:
+        """The map as an RGB image, ``uint8`` of shape ``(rows * 16, columns * 16, 3)``, top row
+        first: one square per cell in its kind's colour, grid lines grey, the agent a dark blue
+        square in the middle of its cell."""
+        size = self.CELL_PIXELS
+        cells = self.grid.cells[::-1]  # the file's order: top row first
+        rows, columns = cells.shape
+        colours = np.array([self.COLOURS[kind] for kind in cells.ravel()], dtype=np.uint8)
+        image = np.repeat(np.repeat(colours.reshape(rows, columns, 3), size, axis=0), size, axis=1)
+        image[::size, :] = self.LINE_COLOUR
+        image[:, ::size] = self.LINE_COLOUR
+        row, column = self.grid.cell_of(self.s)
+        top, left = (rows - 1 - row) * size, column * size
+        image[top + size // 4: top + size - size // 4, left + size // 4: left + size - size // 4] = \
+            self.AGENT_COLOUR
+        return image
 
 
 def outcome_probability(world, state: int, action: int, k: int) -> float:
