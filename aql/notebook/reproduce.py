@@ -30,12 +30,17 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-import nbformat
-import papermill
 import yaml
 
-from . import PROGRESS_FILE_VARIABLE
-from ..paths import NOTEBOOKS_DIR, ROOT
+from ..extras import require
+
+require("papermill", "nbformat", "ipykernel")  # the notebooks extra; the CLI names it if missing
+
+import nbformat  # noqa: E402
+import papermill  # noqa: E402
+
+from . import PROGRESS_FILE_VARIABLE  # noqa: E402
+from ..paths import NOTEBOOK_SOURCES, NOTEBOOKS_DIR, ROOT  # noqa: E402
 
 FAILED_DIR = ROOT / "build" / "failed"
 KEPT_PAPERMILL_KEYS = ("parameters", "default_parameters")
@@ -51,7 +56,7 @@ ORDER = ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
 
 def notebooks() -> list[Path]:
     """Every notebook, in :data:`ORDER`."""
-    found = sorted(NOTEBOOKS_DIR.glob("*.ipynb"))
+    found = sorted(NOTEBOOK_SOURCES.glob("*.ipynb"))
     rank = {name: i for i, name in enumerate(ORDER)}
     return sorted(found, key=lambda p: (rank.get(p.stem, len(ORDER)), p.stem))
 
@@ -168,7 +173,17 @@ def echo_progress():
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="aql reproduce", description=__doc__.splitlines()[0])
+    names = [p.stem for p in notebooks()]
+    epilog = ("notebooks, in the order they run (a later one may read an earlier one's data):\n"
+              + "\n".join(f"  {name}" for name in names)
+              + "\n\nexamples:\n  aql reproduce                       # every notebook, in place"
+              "\n  aql reproduce fig3_map fig4_learning_curve"
+              "\n  aql reproduce fig4_learning_curve -p n_seeds 200 --output-dir build/rerun\n")
+    parser = argparse.ArgumentParser(
+        prog="aql reproduce", epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Execute notebooks headlessly through papermill, each in its own kernel. With "
+                    "default parameters an executed notebook replaces the committed one; with -p "
+                    "a rerun writes its notebooks, data and figures under --output-dir.")
     parser.add_argument("names", nargs="*", help="notebooks to run (default: all), e.g. fig4_learning_curve")
     parser.add_argument("-p", "--parameter", nargs=2, action="append", default=[],
                         metavar=("NAME", "VALUE"), help="a parameter for every selected notebook")
