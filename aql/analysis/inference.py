@@ -1207,3 +1207,36 @@ def verdict(support: pd.DataFrame, predictive: pd.DataFrame, marginals: pd.DataF
                      f"{f.add('best_l', f'{b.l:.3g}', 'its joint rejection likelihood')}, smooth "
                      f"{f.add('best_smooth', f'{b.smooth:.3g}', 'its smooth likelihood')}), saved as {b['file']}.")
     return Verdict("\n\n".join(lines), f.table())
+
+
+def paper_world_verdict(summary: pd.DataFrame, name: str, options: dict, observations: str, n_seeds: int):
+    """The paper's-world notebook's verdict: how often each algorithm matches the paper in the
+    inference's first cell, and its example runs beside the paper's words."""
+    from .verdicts import Facts, Verdict
+
+    f = Facts()
+    rows = summary.set_index("algorithm")
+    ql, aq = rows.loc["ql"], rows.loc["aql"]
+
+    def episode(value):
+        return "never" if not np.isfinite(value) or value > 500 else f"{value:.0f}"
+
+    text = (
+        f"**In {f.add('map', name, 'the consistent cell drawn')}** (family {name.split('_')[2]}), under the reading "
+        f"“{f.add('reading', describe_reading(options), 'its reading')}”, "
+        f"{f.add('ql_matching', int(ql['seeds matching']), 'Q-learning runs matching every Q-learning number')} of "
+        f"{f.add('seeds', n_seeds, 'seeds per algorithm')} Q-learning runs and "
+        f"{f.add('aql_matching', int(aq['seeds matching']), 'accelerated runs matching every accelerated number')} of "
+        f"{n_seeds} accelerated runs match every number of their algorithm in '{observations}'. The paper: “The "
+        "conventional Q-learning reached the goal state after 287th episode with 35 actions, whereas the proposed "
+        "algorithm accomplished with 33 actions after 81st episode.” Here the example runs (seeds "
+        f"{f.add('ql_seed', int(ql['example seed']), 'Q-learning example seed')} and "
+        f"{f.add('aql_seed', int(aq['example seed']), 'accelerated example seed')}) reach theirs after episodes "
+        f"{f.add('ql_episode', episode(ql['its convergence episode']), 'Q-learning example: convergence episode')} and "
+        f"{f.add('aql_episode', episode(aq['its convergence episode']), 'accelerated example: convergence episode')}, with "
+        f"{f.add('ql_final', int(ql['its final length']), 'Q-learning example: final length')} and "
+        f"{f.add('aql_final', int(aq['its final length']), 'accelerated example: final length')} actions; the medians "
+        "over seeds (a run that never converges later than any) are "
+        f"{f.add('ql_median', episode(ql['median convergence (never = later than any)']), 'Q-learning median convergence')} and "
+        f"{f.add('aql_median', episode(aq['median convergence (never = later than any)']), 'accelerated median convergence')}.")
+    return Verdict(text, f.table())

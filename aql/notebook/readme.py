@@ -123,7 +123,7 @@ BLOCKS = {
 }
 for _name in ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
               "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path", "readings",
-              "map_ensemble", "inference", "statistics", "stochastic", "gymnasium_envs", "claims"):
+              "map_ensemble", "inference", "paper_world", "statistics", "stochastic", "gymnasium_envs", "claims"):
     BLOCKS[f"verdict_{_name}"] = verdict_block(_name, 0)
 
 
