@@ -1,9 +1,10 @@
 """aql: a reproduction of Park, Kim & Park (2008), Accelerated Q-learning for fail state and action spaces.
 
-The names below load on first use, so ``import aql`` is quick and a command
-started with ``python -m aql`` can turn Ctrl-C during its imports into one
-line. Importing aql registers ``aql/FailGrid-v0`` with Gymnasium when it is
-installed (except under ``python -m``, whose commands do not use it).
+The names below load on first use, so ``import aql`` is quick (it imports
+neither numpy nor numba nor Gymnasium) and a command started with ``python -m
+aql`` can turn Ctrl-C during its imports into one line. Importing aql
+registers ``aql/FailGrid-v0`` with Gymnasium by its entry-point string, now if
+Gymnasium is imported, else when it is (:mod:`aql.world.registration`).
 """
 
 from __future__ import annotations
@@ -33,15 +34,6 @@ def __dir__():
     return sorted(set(globals()) | set(_EXPORTS))
 
 
-def _register_with_gymnasium() -> None:
-    try:
-        import gymnasium  # noqa: F401
-    except ImportError:
-        return
-    from .world.gym_env import register
+from .world.registration import register_when_gymnasium_loads  # noqa: E402
 
-    register()
-
-
-if sys.argv[:1] != ["-m"]:  # not while `python -m aql ...` starts: its commands do not need it
-    _register_with_gymnasium()
+register_when_gymnasium_loads()

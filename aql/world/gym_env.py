@@ -1,6 +1,6 @@
 """The grid world as a Gymnasium environment: ``aql/FailGrid-v0``.
 
-After ``import aql`` (which calls :func:`register`)::
+After ``import aql`` (which registers the id, :mod:`aql.world.registration`)::
 
     env = gymnasium.make("aql/FailGrid-v0")                      # the reconstruction of Fig. 3
     env = gymnasium.make("aql/FailGrid-v0", map_file="my.txt", slip=0.1,
@@ -22,16 +22,12 @@ from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
 from .grid import ACTION_NAMES, N_ACTIONS, load_map
+# the id, its entry point and the TimeLimit gymnasium.make adds (MAX_EPISODE_STEPS, the paper's
+# 1,000-action cap on a greedy run) live in .registration, so that registering imports neither
+# this module nor numba
+from .registration import ENTRY_POINT, ENV_ID, MAX_EPISODE_STEPS, register  # noqa: F401
 from .transitions import INTO_FAIL, INTO_GOAL, build_world, check_slip, step
 
-ENV_ID = "aql/FailGrid-v0"
-ENTRY_POINT = "aql.world.gym_env:FailGridEnv"
-# The step limit of gymnasium.make's TimeLimit: 1,000 actions, the paper's cap on a greedy run
-# (Section IV: "a run over 1,000 actions is stopped and recorded as 1,000"), about 30 times the
-# reconstruction's 33-action shortest path. An episode that long has not found a goal by any
-# reasonable policy. aql's own learners do not go through it: aql.learners.env_loop.run_env
-# steps the unwrapped environment, bounded by Config.max_steps and Config.greedy_cap.
-MAX_EPISODE_STEPS = 1000
 RENDER_MODES = ("ansi",)
 AGENT_MARK = "A"
 
@@ -177,9 +173,3 @@ def render_text(grid, state: int, last_action: int | None) -> str:
         out.write("".join(row) + "\n")
     return out.getvalue()
 
-
-def register() -> None:
-    """Register ``aql/FailGrid-v0`` with Gymnasium; a second call does nothing, warns nothing."""
-    if ENV_ID in gymnasium.registry:
-        return
-    gymnasium.register(id=ENV_ID, entry_point=ENTRY_POINT, max_episode_steps=MAX_EPISODE_STEPS)
