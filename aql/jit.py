@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numba
@@ -31,3 +33,42 @@ def source_fingerprint(modules=COMPILED_MODULES) -> str:
 
 _base = Path(os.environ.get("NUMBA_CACHE_DIR") or PACKAGE_DIR / "__pycache__")
 numba.config.CACHE_DIR = str(_base / f"aql-numba-{source_fingerprint()[:16]}")
+
+
+# What numba imports on its first compile or cache load only to offer features aql's compiled code
+# does not use: scipy.linalg (0.3 s) for np.dot and np.linalg, cffi (its C parser, 0.03 s) for
+# calling cffi functions.
+UNUSED_BY_AQL = ("scipy.linalg", "cffi")
+
+
+class _RefuseUnused:
+    """A finder that makes importing :data:`UNUSED_BY_AQL` fail (:func:`without_unused_imports`)."""
+
+    def find_spec(self, name, path=None, target=None):
+        if any(name == refused or name.startswith(refused + ".") for refused in UNUSED_BY_AQL):
+            raise ModuleNotFoundError(f"{name}: not imported while aql loads its compiled code",
+                                      name=name)
+        return None
+
+
+@contextmanager
+def without_unused_imports():
+    """Load numba's lowering registries without the imports of :data:`UNUSED_BY_AQL`.
+
+    Inside this context those imports fail at once, so numba records for the
+    rest of the process that it has no BLAS and no cffi: a later ``@njit``
+    function of ``np.dot`` or of a cffi function would not compile there
+    (scipy and cffi themselves import normally once the context ends). So only
+    aql's commands use it, in a process that compiles nothing of anyone
+    else's; a process where numba's registries or those modules already loaded
+    is left as it is.
+    """
+    if "numba.np.arraymath" in sys.modules or any(name in sys.modules for name in UNUSED_BY_AQL):
+        yield
+        return
+    refuse = _RefuseUnused()
+    sys.meta_path.insert(0, refuse)
+    try:
+        yield
+    finally:
+        sys.meta_path.remove(refuse)

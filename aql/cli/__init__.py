@@ -23,6 +23,18 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+def load_compiled_loop() -> None:
+    """Load the compiled loop from numba's cache (compiling it on a first run) before a command's
+    runs start: without the scipy.linalg and cffi numba would import for nothing
+    (:func:`aql.jit.without_unused_imports`; a command compiles nothing else), and before any
+    worker forks, so that each inherits it."""
+    from ..jit import without_unused_imports
+    from ..runs.experiment import warm_up
+
+    with without_unused_imports():
+        warm_up()
+
+
 def build_parser() -> Parser:
     parser = Parser(prog="aql", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)

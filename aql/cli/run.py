@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config
 from ..paths import PAPER_MAP
-from . import UsageError
+from . import UsageError, load_compiled_loop
 from .progress import ProgressBar
 
 FORMATS = (".csv", ".parquet")
@@ -165,6 +165,7 @@ def main(args) -> int:
     spec = make_spec([grid], algorithms, seeds, config, args.root_seed, tuple(EPISODE_ARRAYS),
                      tracked, args.batch_seeds, name=args.out.stem)
     started = time.perf_counter()
+    load_compiled_loop()
     bar = ProgressBar(f"{'+'.join(algorithms)}", enabled=not args.quiet)
     try:
         sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar)

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import UsageError
+from . import UsageError, load_compiled_loop
 from .progress import ProgressBar
 
 
@@ -62,6 +62,7 @@ def main(args) -> int:
 
         sweep = sweep_as_stored(args.out, spec)
     else:
+        load_compiled_loop()
         bar = ProgressBar(spec.name, enabled=not args.quiet)
         try:
             sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)

@@ -75,6 +75,7 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
     """
     import pyarrow as pa
 
+    from .arrow import array
     from .records import episode_arrays, run_row
 
     if _code_fingerprint() != fingerprint:
@@ -90,7 +91,7 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
             row[f"episode_{name}"] = values
         rows.append(row)
     columns = {name: [row.get(name) for row in rows] for name in _ordered_names(rows)}
-    table = pa.table({name: _column(values) for name, values in columns.items()})
+    table = pa.table({name: array(values) for name, values in columns.items()})
     write_partition(Path(parts), key, task.seeds, table)
     return key, len(task.seeds), time.perf_counter() - started
 
@@ -101,15 +102,6 @@ def _ordered_names(rows) -> list[str]:
         for name in row:
             names.setdefault(name, None)
     return list(names)
-
-
-def _column(values):
-    import numpy as np
-    import pyarrow as pa
-
-    if values and isinstance(values[0], np.ndarray):
-        return pa.array([np.asarray(v) for v in values])
-    return pa.array(values)
 
 
 # --- local processes ------------------------------------------------------------------------
@@ -234,7 +226,7 @@ class Sweep:
     def task_tables(self, columns=None):
         """Per task of every grid point, in order: (point, pyarrow Table of its runs, identity
         columns first). One task's runs at a time in memory, whatever the number of seeds."""
-        import pyarrow as pa
+        from .arrow import array
 
         for point, keys in zip(self.points, self.keys):
             identity = self.identity(point)
@@ -242,7 +234,7 @@ class Sweep:
                 table = self._read(key, columns)
                 n = table.num_rows
                 for i, (name, value) in enumerate(identity.items()):
-                    table = table.add_column(i, name, pa.array([value] * n))
+                    table = table.add_column(i, name, array([value] * n))
                 yield point, table
 
     def point_tables(self, columns=None):
@@ -282,24 +274,25 @@ def explode_episodes(table):
     ``outcome`` and ``greedy_end`` become their names."""
     import numpy as np
     import pyarrow as pa
-    import pyarrow.compute as pc
 
+    from .arrow import array, list_offsets, list_values, strings_of_codes, to_numpy
     from .records import EPISODE_CODES
 
     lists = [c for c in table.column_names if c.startswith("episode_")]
     if not lists:
         raise ValueError("this sweep recorded no per-episode arrays (spec: record_episodes)")
-    first = table.column(lists[0]).combine_chunks()
-    parents = pc.list_parent_indices(first)
-    lengths = pc.list_value_length(first).to_numpy(zero_copy_only=False)
-    columns = {"algorithm": pc.take(table.column("algorithm"), parents),
-               "seed": pc.take(table.column("seed"), parents),
-               "episode": pa.array(np.concatenate([np.arange(1, n + 1) for n in lengths]))}
+    lengths = np.diff(list_offsets(table.column(lists[0]).combine_chunks()))
+    parents = np.repeat(np.arange(len(lengths)), lengths)
+    algorithms, codes = np.unique(np.array(table.column("algorithm").to_pylist(), dtype=object),
+                                  return_inverse=True)
+    columns = {"algorithm": strings_of_codes(codes[parents], list(algorithms)),
+               "seed": array(to_numpy(table.column("seed"))[parents]),
+               "episode": array(np.concatenate([np.arange(1, n + 1) for n in lengths]))}
     for name in lists:
-        values = pc.list_flatten(table.column(name).combine_chunks())
+        values = list_values(table.column(name).combine_chunks())
         short = name.removeprefix("episode_")
         if short in EPISODE_CODES:
-            values = pa.array(np.array(EPISODE_CODES[short], dtype=object)[values.to_numpy()])
+            values = strings_of_codes(to_numpy(values), EPISODE_CODES[short])
         columns[short] = values
     return pa.table(columns)
 

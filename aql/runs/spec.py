@@ -46,8 +46,6 @@ from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config, ConfigError
 from ..paths import MAPS_DIR
 
@@ -572,6 +570,8 @@ def _parse(data, label, base, path) -> Spec:
 
 def load_spec(path: str | Path) -> Spec:
     """Read and check a spec file (YAML)."""
+    import yaml  # here, not at the top: aql run makes its spec without one
+
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))

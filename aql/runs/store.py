@@ -94,8 +94,9 @@ def read_partition(parts: Path, key: str, seeds, columns=None):
 
     path = part_path(parts, key)
     try:
-        table = pq.read_table(path, columns=columns)
-        metadata = pq.read_metadata(path).metadata or {}
+        with pq.ParquetFile(path) as reader:  # not pq.read_table: pyarrow.dataset imports pandas
+            table = reader.read(columns=columns)
+            metadata = reader.metadata.metadata or {}
     except FileNotFoundError:
         raise BadPartition(path, "missing") from None
     except (OSError, pa.ArrowException) as error:

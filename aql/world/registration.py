@@ -15,7 +15,6 @@ registers it. A program that imports neither pays nothing.
 
 from __future__ import annotations
 
-import importlib.abc
 import importlib.util
 import sys
 import warnings
@@ -57,7 +56,7 @@ def _register_quietly() -> None:
         warnings.warn(f"aql: could not register {ENV_ID} with Gymnasium ({error})", stacklevel=2)
 
 
-class _GymnasiumWatcher(importlib.abc.MetaPathFinder):
+class _GymnasiumWatcher:  # a meta path finder (not importlib.abc's: it imports 20 ms of modules)
     """A finder that finds nothing itself: when ``gymnasium`` is looked for, it asks the usual
     finders and wraps their loader so that :func:`register` runs right after the module has
     loaded. It leaves ``sys.meta_path`` when Gymnasium has loaded (a mere ``find_spec`` check,
@@ -79,7 +78,7 @@ class _GymnasiumWatcher(importlib.abc.MetaPathFinder):
         return spec
 
 
-class _RegisteringLoader(importlib.abc.Loader):
+class _RegisteringLoader:
     """The real loader, then :func:`register`; the module keeps the real loader afterwards."""
 
     def __init__(self, loader):
