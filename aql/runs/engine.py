@@ -137,12 +137,27 @@ def _kill(pool) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
+# Below this much work (episode-states: seeds x episodes x states, summed over the tasks) a sweep
+# runs in this process: starting workers and handing them tasks costs about 40 ms on this 2-core
+# machine, and a run costs about 50 ns per episode-state (10.6 ms for a Q-learning run of 500
+# episodes on the 400-state reconstruction, 288 ms on a 10,000-state map), so two workers win from
+# about 80 ms of work, 1.6 million episode-states (eight runs of the paper's protocol).
+# benchmarks/speed.py (section h) measures both sides of it.
+IN_PROCESS_BELOW = 1_500_000
+
+
+def work_of(tasks) -> int:
+    """The episode-states of ``tasks`` ([(key, task)]): what a run's cost grows with."""
+    return sum(len(t.seeds) * t.config.episodes * t.source.n_states for _, t in tasks)
+
+
 def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: str,
               retries: int = 2) -> None:
-    """Compute ``tasks`` ([(key, task)]) on ``jobs`` local processes (in this one if jobs == 1)."""
+    """Compute ``tasks`` ([(key, task)]) on ``jobs`` local processes; in this one if jobs == 1,
+    if there is one task, or if they are less work than :data:`IN_PROCESS_BELOW`."""
     total = sum(len(t.seeds) for _, t in tasks)
     done = 0
-    if jobs <= 1 or len(tasks) <= 1:
+    if jobs <= 1 or len(tasks) <= 1 or work_of(tasks) < IN_PROCESS_BELOW:
         for key, task in tasks:
             _, runs, _ = compute_task(task, key, str(parts), fingerprint)
             done += runs

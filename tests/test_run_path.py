@@ -1,5 +1,5 @@
-"""aql.runs.arrow builds the Arrow arrays pa.array would, without importing pandas; aql run loads
-no pandas, no scipy.linalg and no Gymnasium."""
+"""The run path: aql.runs.arrow builds the Arrow arrays pa.array would, without importing pandas;
+aql run loads no pandas, no scipy.linalg and no Gymnasium; a small sweep stays in the process."""
 
 from __future__ import annotations
 
@@ -126,3 +126,27 @@ def test_aql_run_loads_no_pandas_scipy_linalg_or_gymnasium(tmp_path):
     loaded = set(json.loads(result.stdout))
     assert {"numba", "pyarrow.parquet"} <= loaded  # it did run and write
     assert not loaded & {"pandas", "scipy.linalg", "cffi", "gymnasium", "pyarrow.dataset"}
+
+
+class PoolStarted(Exception):
+    """Raised in place of starting worker processes."""
+
+
+def no_pool(*args, **kwargs):
+    raise PoolStarted()
+
+
+def test_a_sweep_below_the_measured_size_runs_in_this_process(tmp_path, monkeypatch):
+    import concurrent.futures
+
+    from aql.runs import engine
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", no_pool)
+    from aql.config import Config
+
+    small = make_spec([TINY], ["ql", "aql"], range(6), Config(episodes=2), batch_seeds=1)  # 12 tasks
+    assert engine.work_of(engine.plan(small)[2].items()) < engine.IN_PROCESS_BELOW
+    run_sweep(small, tmp_path / "in-process", jobs=2)  # no pool: it would have raised
+    monkeypatch.setattr(engine, "IN_PROCESS_BELOW", 0)
+    with pytest.raises(PoolStarted):
+        run_sweep(small, tmp_path / "workers", jobs=2)
