@@ -150,3 +150,22 @@ def test_a_sweep_below_the_measured_size_runs_in_this_process(tmp_path, monkeypa
     monkeypatch.setattr(engine, "IN_PROCESS_BELOW", 0)
     with pytest.raises(PoolStarted):
         run_sweep(small, tmp_path / "workers", jobs=2)
+
+
+def test_the_table_is_written_in_order_whatever_order_the_tasks_are_stored_in(tmp_path):
+    from aql.cli.run import TableWriter, write_table
+
+    spec = make_spec([TINY], ["ql", "aql"], range(6), record_episodes=tuple(EPISODE_ARRAYS),
+                     batch_seeds=2)
+    sweep = run_sweep(spec, tmp_path / "store", jobs=1)
+    write_table(sweep, tmp_path / "after.csv")
+    streamed = TableWriter(sweep, tmp_path / "streamed.csv")
+    keys = [key for keys in sweep.keys for key in keys]
+    written = []
+    for key in reversed(keys):  # the last task first: nothing can be written until the first
+        streamed.stored(key)
+        written.append(streamed.written)
+    assert written == [0] * (len(keys) - 1) + [len(keys)]
+    assert streamed.finish() == 2 * 6 * spec.points()[0].config.episodes
+    assert (tmp_path / "streamed.csv").read_bytes() == (tmp_path / "after.csv").read_bytes()
+    assert not list(tmp_path.glob(".streamed.csv.tmp-*"))

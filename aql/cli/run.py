@@ -2,8 +2,9 @@
 
 It is a sweep of one map and one config (:mod:`aql.runs.engine`): the tasks
 are stored in ``OUT.store/`` as they finish, so an interrupted run resumes
-where it stopped when the same command is given again; the table is then
-streamed to ``OUT`` (CSV or Parquet) task by task, and ``OUT`` minus its
+where it stopped when the same command is given again; the table is
+streamed to ``OUT`` (CSV or Parquet) task by task, in order, as the tasks are
+stored (the main process writes while the workers compute), and ``OUT`` minus its
 suffix plus ``.json`` gets the sidecar that ``aql summary`` checks the table
 against. Every check of the arguments and of the output paths happens
 before any run starts.
@@ -114,39 +115,80 @@ def check_output(out: Path, map_path: Path | None) -> tuple[Path, Path]:
     return sidecar, store
 
 
-def write_table(sweep, out: Path) -> int:
-    """Stream the sweep's tidy rows to ``out`` (CSV or Parquet) task by task; returns the rows."""
-    import pyarrow.csv as pacsv
-    import pyarrow.parquet as pq
+class TableWriter:
+    """The tidy table, written to ``out`` task by task in the sweep's order as the tasks' partitions
+    are stored (:meth:`stored`, the engine's callback): the main process writes while the workers
+    compute. Into a temporary file, renamed to ``out`` by :meth:`finish`."""
 
-    temporary = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    writer, sink, rows = None, None, 0
+    def __init__(self, sweep, out: Path):
+        self.sweep, self.out = sweep, out
+        self.order = [(point, key) for point, keys in zip(sweep.points, sweep.keys) for key in keys]
+        self.identities = {id(point): sweep.identity(point) for point in sweep.points}
+        self.ready: set[str] = set()
+        self.written = 0  # entries of self.order written
+        self.rows = 0
+        self.temporary = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+        self.writer = self.sink = None
+
+    def stored(self, key: str) -> None:
+        """Task ``key`` is in the store: write every task up to the first one that is not."""
+        self.ready.add(key)
+        while self.written < len(self.order) and self.order[self.written][1] in self.ready:
+            self._write(*self.order[self.written])
+            self.written += 1
+
+    def _write(self, point, key: str) -> None:
+        from ..runs.engine import explode_episodes
+
+        table = explode_episodes(self.sweep.task_table(key, self.identities[id(point)]))
+        if self.writer is None:
+            self._open(table.schema)
+        self.writer.write_table(table)
+        self.rows += table.num_rows
+
+    def _open(self, schema) -> None:
+        import pyarrow.csv as pacsv
+        import pyarrow.parquet as pq
+
+        if self.out.suffix == ".csv":
+            # the header plain, as every other table of the project (pyarrow quotes it)
+            self.temporary.write_text(",".join(schema.names) + "\n")
+            self.sink = open(self.temporary, "ab")
+            self.writer = pacsv.CSVWriter(self.sink, schema, write_options=pacsv.WriteOptions(
+                include_header=False, quoting_style="none"))
+        else:
+            self.writer = pq.ParquetWriter(self.temporary, schema, compression="zstd")
+
+    def finish(self) -> int:
+        """Write what is left, put the table in place; returns its rows."""
+        for point, key in self.order[self.written:]:
+            self._write(point, key)
+        self.written = len(self.order)
+        self.writer.close()
+        if self.sink is not None:
+            self.sink.close()
+        os.replace(self.temporary, self.out)
+        return self.rows
+
+    def discard(self) -> None:
+        """Close and delete the temporary file (nothing of it is left when the run stops)."""
+        if self.sink is not None:
+            self.sink.close()
+        self.temporary.unlink(missing_ok=True)
+
+
+def write_table(sweep, out: Path) -> int:
+    """Write a finished sweep's tidy rows to ``out`` (CSV or Parquet) task by task; returns the rows."""
+    writer = TableWriter(sweep, out)
     try:
-        for _, table in sweep.episode_tables():
-            if writer is None and out.suffix == ".csv":
-                # the header plain, as every other table of the project (pyarrow quotes it)
-                temporary.write_text(",".join(table.schema.names) + "\n")
-                sink = open(temporary, "ab")
-                writer = pacsv.CSVWriter(sink, table.schema, write_options=pacsv.WriteOptions(
-                    include_header=False, quoting_style="none"))
-            elif writer is None:
-                writer = pq.ParquetWriter(temporary, table.schema, compression="zstd")
-            writer.write_table(table)
-            rows += table.num_rows
-        writer.close()
-        if sink is not None:
-            sink.close()
-        os.replace(temporary, out)
+        return writer.finish()
     finally:
-        if sink is not None:
-            sink.close()
-        temporary.unlink(missing_ok=True)
-    return rows
+        writer.discard()
 
 
 def main(args) -> int:
     from ..provenance import write_sidecar
-    from ..runs.engine import run_sweep
+    from ..runs.engine import Sweep, plan, run_sweep
     from ..runs.records import EPISODE_ARRAYS
     from ..runs.spec import make_spec, parse_seeds
     from ..runs.store import StoreError
@@ -167,13 +209,18 @@ def main(args) -> int:
     started = time.perf_counter()
     load_compiled_loop()
     bar = ProgressBar(f"{'+'.join(algorithms)}", enabled=not args.quiet)
+    table = TableWriter(Sweep(store, spec, *plan(spec)), args.out)
     try:
-        sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar)
-    except StoreError as error:
-        raise UsageError(str(error)) from None
+        try:
+            sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar,
+                              stored=table.stored)
+        except StoreError as error:
+            raise UsageError(str(error)) from None
+        finally:
+            bar.close()
+        rows = table.finish()
     finally:
-        bar.close()
-    rows = write_table(sweep, args.out)
+        table.discard()
     write_sidecar(args.out, {
         "algorithms": algorithms,
         "seeds": args.seeds,

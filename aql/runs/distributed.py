@@ -14,8 +14,9 @@ from pathlib import Path
 
 
 def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprint: str,
-             retries: int = 3) -> None:
-    """Compute ``tasks`` ([(key, task)]) on a Dask cluster; see the module docstring."""
+             retries: int = 3, stored=None) -> None:
+    """Compute ``tasks`` ([(key, task)]) on a Dask cluster; see the module docstring.
+    ``stored(key)``, in this process, as each task's partition is in place."""
     from distributed import Client, LocalCluster, as_completed
 
     from .engine import compute_task
@@ -43,9 +44,11 @@ def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprin
                    for key, task in tasks]
         done = 0
         for future in as_completed(futures):
-            _, runs, _ = future.result()
+            key, runs, _ = future.result()
             done += runs
             progress(done, total)
+            if stored is not None:
+                stored(key)
     except BaseException:
         if futures:
             client.cancel(futures, force=True)

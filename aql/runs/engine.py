@@ -73,27 +73,32 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
     worker whose aql differs refuses, rather than store results under a key
     that does not describe them.
     """
+    if _code_fingerprint() != fingerprint:
+        raise RuntimeError("this worker's aql code differs from the client's; install the same "
+                           "version on every worker")
+    started = time.perf_counter()
+    run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
+    table = records_table([run(seed) for seed in task.seeds], task.record_episodes)
+    write_partition(Path(parts), key, task.seeds, table)
+    return key, len(task.seeds), time.perf_counter() - started
+
+
+def records_table(records, record_episodes):
+    """The pyarrow Table of a task's runs: one row per run (:func:`aql.runs.records.run_row`),
+    the chosen per-episode arrays as ``episode_*`` list columns."""
     import pyarrow as pa
 
     from .arrow import array
     from .records import episode_arrays, run_row
 
-    if _code_fingerprint() != fingerprint:
-        raise RuntimeError("this worker's aql code differs from the client's; install the same "
-                           "version on every worker")
-    started = time.perf_counter()
     rows = []
-    run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
-    for seed in task.seeds:
-        record = run(seed)
+    for record in records:
         row = run_row(record)
-        for name, values in episode_arrays(record, task.record_episodes).items():
+        for name, values in episode_arrays(record, record_episodes).items():
             row[f"episode_{name}"] = values
         rows.append(row)
     columns = {name: [row.get(name) for row in rows] for name in _ordered_names(rows)}
-    table = pa.table({name: array(values) for name, values in columns.items()})
-    write_partition(Path(parts), key, task.seeds, table)
-    return key, len(task.seeds), time.perf_counter() - started
+    return pa.table({name: array(values) for name, values in columns.items()})
 
 
 def _ordered_names(rows) -> list[str]:
@@ -152,9 +157,11 @@ def work_of(tasks) -> int:
 
 
 def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: str,
-              retries: int = 2) -> None:
+              retries: int = 2, stored: Callable[[str], None] | None = None) -> None:
     """Compute ``tasks`` ([(key, task)]) on ``jobs`` local processes; in this one if jobs == 1,
-    if there is one task, or if they are less work than :data:`IN_PROCESS_BELOW`."""
+    if there is one task, or if they are less work than :data:`IN_PROCESS_BELOW`.
+    ``stored(key)``, in this process, as each task's partition is in place."""
+    stored = stored or (lambda key: None)
     total = sum(len(t.seeds) for _, t in tasks)
     done = 0
     if jobs <= 1 or len(tasks) <= 1 or work_of(tasks) < IN_PROCESS_BELOW:
@@ -162,6 +169,7 @@ def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: st
             _, runs, _ = compute_task(task, key, str(parts), fingerprint)
             done += runs
             progress(done, total)
+            stored(key)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -185,6 +193,7 @@ def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: st
                 del pending[key]
                 done += runs
                 progress(done, total)
+                stored(key)
             pool.shutdown(wait=True)
         except BrokenProcessPool:
             _kill(pool)
@@ -241,16 +250,20 @@ class Sweep:
     def task_tables(self, columns=None):
         """Per task of every grid point, in order: (point, pyarrow Table of its runs, identity
         columns first). One task's runs at a time in memory, whatever the number of seeds."""
-        from .arrow import array
-
         for point, keys in zip(self.points, self.keys):
             identity = self.identity(point)
             for key in keys:
-                table = self._read(key, columns)
-                n = table.num_rows
-                for i, (name, value) in enumerate(identity.items()):
-                    table = table.add_column(i, name, array([value] * n))
-                yield point, table
+                yield point, self.task_table(key, identity, columns)
+
+    def task_table(self, key: str, identity: dict, columns=None):
+        """One task's runs as a pyarrow Table, the ``identity`` columns first."""
+        from .arrow import array
+
+        table = self._read(key, columns)
+        n = table.num_rows
+        for i, (name, value) in enumerate(identity.items()):
+            table = table.add_column(i, name, array([value] * n))
+        return table
 
     def point_tables(self, columns=None):
         """Per grid point, in order: (point, pyarrow Table of all its runs)."""
@@ -336,14 +349,17 @@ def _manifest(spec: Spec, points, keys) -> dict:
 
 
 def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None,
-              scheduler: str | None = None, progress: Progress | None = None) -> Sweep:
+              scheduler: str | None = None, progress: Progress | None = None,
+              stored: Callable[[str], None] | None = None) -> Sweep:
     """Compute every missing task of ``spec`` into the store ``out`` and return the sweep.
 
     ``jobs``: worker processes (default: every core). ``scheduler``: None for
     local processes, ``"local"`` for an in-process Dask LocalCluster of
     ``jobs`` workers, or a Dask scheduler address (``tcp://host:8786``; its
     workers must see ``out`` at the same path). ``out`` None: a temporary
-    folder (nothing kept). ``progress(done_runs, total_runs)`` as tasks finish.
+    folder (nothing kept). ``progress(done_runs, total_runs)`` as tasks finish. ``stored(key)``
+    for every task whose partition is in the store: at the start for those already there, then
+    as each is computed, in this process (``aql run`` writes its table meanwhile).
     """
     if out is None:
         import tempfile
@@ -377,17 +393,21 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
         total = sum(len(t.seeds) for t in tasks.values())
         already = total - sum(len(t.seeds) for _, t in missing)
         progress(already, total)
+        waiting = {key for key, _ in missing}
+        for key in tasks:
+            if stored is not None and key not in waiting:
+                stored(key)
         report = lambda done, _total: progress(already + done, total)  # noqa: E731
         previous = signal.getsignal(signal.SIGTERM)
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, _raise_terminated)
         try:
             if scheduler is None:
-                run_local(missing, parts, jobs, report, fingerprint)
+                run_local(missing, parts, jobs, report, fingerprint, stored=stored)
             else:
                 from .distributed import run_dask
 
-                run_dask(missing, parts, scheduler, jobs, report, fingerprint)
+                run_dask(missing, parts, scheduler, jobs, report, fingerprint, stored=stored)
         except KeyboardInterrupt as stop:
             finished = sum(1 for key, task in missing if _is_done(parts, key, task))
             name = "SIGTERM" if isinstance(stop, Terminated) else "SIGINT"
