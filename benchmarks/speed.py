@@ -1,23 +1,35 @@
 """How fast is the protocol? Every figure against a plain C loop of the same protocol.
 
-    .venv/bin/python benchmarks/speed.py              # about two minutes on 2 shared cores
+    .venv/bin/python benchmarks/speed.py              # about four minutes on 2 quiet cores
     .venv/bin/python benchmarks/speed.py --quick      # fewer seeds and repetitions
     .venv/bin/python benchmarks/speed.py --tutorial   # also the slow tutorial-style baseline
+    .venv/bin/python benchmarks/speed.py --sweep-runs 20000   # f at the Dask target's size (+4 min)
 
 The yardstick is benchmarks/c_reference/protocol.c: the protocol of Tables I
 and II in plain C99 (cc -O2, one core), drawing the same random numbers, so
 that its runs are aql's runs, record for record (tests/test_c_reference.py).
+Each of issue 15's targets is printed beside its figure.
 
+s. Start-up: a trivial ``python -m aql run`` (1 seed, 1 episode) in a fresh
+   process, and the same steps one by one (import aql, the run path's
+   imports, numba's cache load and first compiled call, the run, building
+   the columns, writing the table).
 a. Runs per second per core, aql against the C loop, both algorithms, the
    same seeds: aql.run (all of it) and the compiled call alone.
-b. ``python -m aql run --algorithm ql --seeds 0-199`` in a fresh process,
-   against the C loop's 200 runs on one core; where the CLI's start goes.
+b. ``python -m aql run --algorithm ql`` of 200 and 2,000 seeds in a fresh
+   process, against the C loop's same runs on one core, interleaved.
 c. How the cost of a run grows with the episodes and with the grid.
 d. Memory per run: the arrays a run allocates, and peak RSS.
 e. (--tutorial) the tutorial-style plain-Python loop, the baseline of the speed-up.
 f. Sweep throughput: the same runs through the sweep engine on 1 and 2 local
-   workers and on a two-worker Dask LocalCluster.
+   workers and on a two-worker Dask LocalCluster (200 runs; the Dask target
+   is at 20,000: ``--sweep-runs 20000`` or ``AQL_BENCH_SWEEP_RUNS=20000``).
 g. ``aql run``'s peak memory as the seed count grows (results stream to disk).
+h. Small sweeps in the main process against two workers: where the engine's
+   threshold (aql.runs.engine.IN_PROCESS_BELOW) stands against the crossover.
+
+The load average at the start and at the end is printed and recorded: a
+figure measured while others use the cores is slower than the machine.
 
 The key figures also go to data/benchmark.csv (what, algorithm, value, unit,
 figure), which the README's speed table and the claims ledger read; they are
@@ -63,7 +75,12 @@ import c_reference  # noqa: E402
 
 ALGORITHMS = ("ql", "aql")
 TARGET_PER_CORE = 1.10  # aql within 10% of the C loop, per core
-TARGET_CLI = 0.8  # the 200-seed command within 0.8 of the C loop's wall on one core
+# issue 15's targets, each beside the figure of the day it was filed (a quiet 2-core machine)
+TARGET_TRIVIAL = 1.3  # s: `aql run --seeds 0 --episodes 1`, a fresh process (2.3 s then)
+TARGET_CLI = {200: 1.2, 2000: 0.55}  # aql run's wall / the C loop's on one core (2.45x, 0.64x then)
+BEFORE_CLI = {200: 2.45, 2000: 0.64}
+TARGET_DASK = 0.9  # a 2-worker LocalCluster's throughput / 2 local workers' at 20,000 runs
+DASK_TARGET_RUNS = 20_000
 
 
 # --- timing -------------------------------------------------------------------------------------
@@ -152,7 +169,8 @@ def machine() -> None:
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     cc = c_reference.compiler()
     cc_version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
-    load = os.getloadavg() if hasattr(os, "getloadavg") else ("?",)
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (np.nan,) * 3
+    START_LOAD[:] = load
     print(f"machine: {os.cpu_count()} cores ({usable} usable), {model}; load average "
           f"{', '.join(f'{x:.2f}' for x in load)} at the start (others share these cores)")
     print(f"         python {sys.version.split()[0]}, numpy {np.__version__}, "
@@ -161,6 +179,7 @@ def machine() -> None:
 
 
 FIGURES: list[dict] = []  # what goes to data/benchmark.csv
+START_LOAD: list[float] = []  # os.getloadavg() when the benchmark started
 
 
 def record(what: str, algorithm: str, value: float, unit: str, figure: str) -> None:
@@ -236,30 +255,84 @@ def section_a(grid, seeds, repeats: int) -> None:
         print(f"          {entry[2] / total:5.1%}  {name} ({where}:{line})")
 
 
-def startup_breakdown(repeats: int) -> None:
+# A fresh process doing what `aql run --algorithm ql --seeds 0 --episodes 1` does, step by step, with
+# the wall seconds of each (issue 15's profile of the day it was filed beside each step).
+STARTUP_STEPS = """
+import os, sys, tempfile, time
+from pathlib import Path
+laps, mark = [], time.perf_counter()
+def lap(name):
+    global mark
+    now = time.perf_counter()
+    laps.append((name, now - mark))
+    mark = now
+import aql
+lap("import aql")
+from aql.cli import load_compiled_loop, run as command
+from aql.config import Config
+from aql.provenance import write_sidecar
+from aql.runs import engine
+from aql.runs.records import EPISODE_ARRAYS
+from aql.runs.spec import make_spec
+from aql.world.grid import load_map
+lap("import the run path (numpy, numba, pyarrow, the compiled modules)")
+load_compiled_loop()
+lap("numba's cache load and a first compiled call")
+spec = make_spec([load_map()], ["ql"], [0], Config(episodes=1), record_episodes=tuple(EPISODE_ARRAYS))
+points, keys, tasks = engine.plan(spec)
+(key, task), = tasks.items()
+run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
+records = [run(seed) for seed in task.seeds]
+lap("the run itself (1 episode)")
+table = engine.records_table(records, task.record_episodes)
+lap("building the result columns")
+with tempfile.TemporaryDirectory() as folder:
+    engine.write_partition(Path(folder) / "parts", key, task.seeds, table)
+    sweep = engine.Sweep(Path(folder), spec, points, keys, tasks)
+    out = Path(folder) / "one.csv"
+    command.write_table(sweep, out)
+    write_sidecar(out, {"seeds": "0"})
+    lap("writing the table (partition, tidy rows, CSV, sidecar)")
+print("pandas" in sys.modules, "scipy.linalg" in sys.modules, "gymnasium" in sys.modules)
+for name, seconds in laps:
+    print(f"{seconds:.6f} {name}")
+"""
+BEFORE_STEPS = {"import aql": "0.77 s (gymnasium, numba)", "numba's cache load": "~1.0 s",
+                "building the result columns": "0.55 s (pandas, pyarrow)"}
+
+
+def section_startup(repeats: int) -> None:
+    """A trivial ``aql run`` in a fresh process, and where its start goes."""
     python = sys.executable
-    pieces = [
-        ("interpreter: python -c pass", [python, "-c", "pass"]),
-        ("+ import aql", [python, "-c", "import aql"]),
-        ("+ import aql.runs.experiment (numpy, pandas, numba, the compiled modules)",
-         [python, "-c", "import aql.runs.experiment"]),
-        ("+ the compiled loop from numba's cache and one tiny run (warm_up)",
-         [python, "-c", "import aql.runs.experiment as e; e.warm_up()"]),
-        ("python -m aql run --help (the CLI's parser)", [python, "-m", "aql", "run", "--help"]),
-    ]
-    print(f"   start-up of a fresh process, wall, minimum of {repeats}:")
-    for label, command in pieces:
-        print(f"     {min_fresh(command, repeats):6.2f} s  {label}")
-    code = textwrap.dedent("""
-        import time
-        import aql.runs.experiment as e
-        started = time.perf_counter()
-        e.warm_up()
-        print(time.perf_counter() - started)
-    """)
-    loads = [float(fresh_process([python, "-c", code])[1].split()[-1]) for _ in range(repeats)]
-    print(f"     {min(loads):6.2f} s  of which warm_up itself (numba's cache load + a 1-episode "
-          "run), timed inside the process")
+    print(f"\ns. start-up: python -m aql run --algorithm ql --seeds 0 --episodes 1, a fresh process, "
+          f"wall, minimum of {repeats}")
+    with tempfile.TemporaryDirectory() as folder:
+        command = [python, "-m", "aql", "run", "--algorithm", "ql", "--seeds", "0", "--episodes",
+                   "1", "--quiet", "--out", f"{folder}/one.csv"]
+        trivial = min_fresh(command, repeats)
+    verdict = "ok" if trivial <= TARGET_TRIVIAL else "over"
+    print(f"   {trivial:6.2f} s  (target <= {TARGET_TRIVIAL} s: {verdict}; 2.3 s when issue 15 was filed)")
+    record("aql run, 1 seed and 1 episode, fresh process", "ql", trivial, "s",
+           f"`python -m aql run --algorithm ql --seeds 0 --episodes 1`: {trivial:.2f} s wall "
+           f"(start-up included; target <= {TARGET_TRIVIAL} s)")
+    best: dict[str, float] = {}
+    flags = ""
+    for _ in range(repeats):
+        lines = fresh_process([python, "-c", STARTUP_STEPS])[1].splitlines()
+        flags = lines[0]
+        for line in lines[1:]:
+            seconds, name = line.split(" ", 1)
+            best[name] = min(best.get(name, np.inf), float(seconds))
+    interpreter = min_fresh([python, "-c", "pass"], repeats)
+    print(f"   the same steps in a fresh process, each the minimum of {repeats} (issue 15's "
+          "profile when it was filed in brackets):")
+    print(f"     {interpreter:6.2f} s  the interpreter (python -c pass, a process of its own)")
+    for name, seconds in best.items():
+        before = next((text for start, text in BEFORE_STEPS.items() if name.startswith(start)), "")
+        print(f"     {seconds:6.2f} s  {name}" + (f"  [{before}]" if before else ""))
+    pandas, linalg, gym = (flag == "True" for flag in flags.split())
+    print(f"   loaded by then: pandas {'yes' if pandas else 'no'}, scipy.linalg "
+          f"{'yes' if linalg else 'no'}, gymnasium {'yes' if gym else 'no'} (target: none)")
     with tempfile.TemporaryDirectory() as folder:
         _, _, stderr = fresh_process([python, "-X", "importtime", "-m", "aql", "run",
                                       "--algorithm", "ql", "--seeds", "0-0", "--episodes", "1",
@@ -271,41 +344,49 @@ def startup_breakdown(repeats: int) -> None:
             package = match.group(3).split(".")[0]
             own[package] = own.get(package, 0) + int(match.group(1))
     top = sorted(own.items(), key=lambda item: -item[1])[:10]
-    print(f"   python -X importtime of the same command (1 seed, 1 episode): "
-          f"{sum(own.values()) / 1e6:.2f} s of imports; by package (the modules' own time):")
+    print(f"   python -X importtime of the command: {sum(own.values()) / 1e6:.2f} s of imports; by "
+          "package (the modules' own time):")
     print("     " + ", ".join(f"{name} {us / 1e6:.2f} s" for name, us in top))
 
 
-def section_b(grid, repeats: int, n_seeds: int = 200) -> None:
+def section_b(grid, repeats: int, seed_counts=(200, 2000)) -> None:
+    """``aql run`` of many Q-learning seeds in a fresh process against the C loop's same runs on
+    one core, interleaved (aql, C, aql, C, ...) so that both meet the same load."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    print(f"\nb. python -m aql run --algorithm ql --seeds 0-{n_seeds - 1} --out <tmp>.csv: a fresh "
-          f"process (start, imports, numba's cache load, {cores} cores as the command chooses, "
-          f"the CSV), wall, minimum of {repeats}")
-    def command_seconds(*extra: str) -> float:
-        """Minimum wall of the command, each time into a new folder (no checkpoint to reuse)."""
-        times = []
-        for _ in range(repeats):
-            with tempfile.TemporaryDirectory() as folder:
-                times.append(fresh_process([
-                    sys.executable, "-m", "aql", "run", "--algorithm", "ql",
-                    "--seeds", f"0-{n_seeds - 1}", "--out", f"{folder}/bench.csv", "--quiet",
-                    *extra])[0])
-        return min(times)
+    print(f"\nb. python -m aql run --algorithm ql --seeds 0-N --out <tmp>.csv: a fresh process "
+          f"(start, imports, numba's cache load, {cores} cores as the command chooses, the CSV) "
+          "against the C loop's same runs in one process on one core (its start and input "
+          f"included), wall, minimum of {repeats}, the two interleaved")
 
-    cli = command_seconds()
-    one_worker = command_seconds("--workers", "1")
-    c_runs = [c_reference.run_c("ql", range(n_seeds), Config(), grid) for _ in range(repeats)]
-    c_wall = min(result.wall for result in c_runs)
-    ratio = cli / c_wall
-    print(f"   the command: {cli:6.2f} s;  the C loop, the same {n_seeds} runs in one process on "
-          f"one core (its start and input included): {c_wall:6.2f} s")
-    verdict = "ok" if ratio <= TARGET_CLI else "over"
-    print(f"   ratio {ratio:.2f} (target <= {TARGET_CLI}: {verdict});"
-          f" the command with --workers 1: {one_worker:6.2f} s ({one_worker / c_wall:.2f})")
-    record("aql run, 200 Q-learning seeds, fresh process", "ql", cli, "s",
-           f"`python -m aql run --algorithm ql --seeds 0-{n_seeds - 1}`: {cli:.2f} s wall (start "
-           f"included, both cores) against {c_wall:.2f} s for the C loop on one core ({ratio:.2f}x)")
-    startup_breakdown(repeats)
+    def command_seconds(n_seeds: int, *extra: str) -> float:
+        """Wall of the command, into a new folder (no checkpoint to reuse)."""
+        with tempfile.TemporaryDirectory() as folder:
+            return fresh_process([
+                sys.executable, "-m", "aql", "run", "--algorithm", "ql",
+                "--seeds", f"0-{n_seeds - 1}", "--out", f"{folder}/bench.csv", "--quiet",
+                *extra])[0]
+
+    for n_seeds in seed_counts:
+        cli, c_wall, one_worker = np.inf, np.inf, np.inf
+        for _ in range(repeats):
+            cli = min(cli, command_seconds(n_seeds))
+            c_wall = min(c_wall, c_reference.run_c("ql", range(n_seeds), Config(), grid).wall)
+            if n_seeds <= 200:
+                one_worker = min(one_worker, command_seconds(n_seeds, "--workers", "1"))
+        ratio = cli / c_wall
+        target = TARGET_CLI.get(n_seeds)
+        verdict = "" if target is None else (
+            f"; target <= {target}: {'ok' if ratio <= target else 'over'}, "
+            f"{BEFORE_CLI[n_seeds]} when issue 15 was filed")
+        print(f"   {n_seeds:5,} seeds: the command {cli:6.2f} s, the C loop {c_wall:6.2f} s: "
+              f"ratio {ratio:.2f}{verdict}")
+        if np.isfinite(one_worker):
+            print(f"{'':17}the command with --workers 1: {one_worker:6.2f} s "
+                  f"({one_worker / c_wall:.2f})")
+        record(f"aql run, {n_seeds} Q-learning seeds, fresh process", "ql", cli, "s",
+               f"`python -m aql run --algorithm ql --seeds 0-{n_seeds - 1}`: {cli:.2f} s wall "
+               f"(start included, both cores) against {c_wall:.2f} s for the C loop on one core "
+               f"({ratio:.2f}x" + (f"; target <= {target}x)" if target else ")"))
 
 
 def scaled_map(size: int):
@@ -492,20 +573,37 @@ def section_f(repeats: int, n_seeds: int = 200) -> None:
     from aql.runs.engine import run_sweep
     from aql.runs.spec import make_spec
 
-    print(f"\nf. sweep throughput: {n_seeds} Q-learning seeds on the reconstruction through the "
+    print(f"\nf. sweep throughput: {n_seeds:,} Q-learning seeds on the reconstruction through the "
           f"sweep engine (a fresh store each time; wall, minimum of {repeats}; tasks of 25 seeds)")
     spec = make_spec([aql.load_map()], ["ql"], range(n_seeds), batch_seeds=25)
-    for label, jobs, scheduler in (("1 local worker", 1, None), ("2 local workers", 2, None),
-                                   ("Dask LocalCluster, 2 workers", 2, "local")):
+    rates = {}
+    contenders = (("1 local worker", 1, None), ("2 local workers", 2, None),
+                  ("Dask LocalCluster, 2 workers", 2, "local"))
+    if n_seeds > 2000:  # the single worker adds nothing to the comparison but minutes
+        contenders = contenders[1:]
+    for label, jobs, scheduler in contenders:
         best = np.inf
         for _ in range(repeats):
             with tempfile.TemporaryDirectory() as folder:
                 started = time.perf_counter()
                 run_sweep(spec, folder, jobs=jobs, scheduler=scheduler)
                 best = min(best, time.perf_counter() - started)
-        print(f"   {label:30} {best:6.2f} s  {n_seeds / best:7.1f} runs/s")
+        rates[label] = n_seeds / best
+        print(f"   {label:30} {best:7.2f} s  {n_seeds / best:7.1f} runs/s")
         record(f"sweep throughput, {label}", "ql", n_seeds / best, "runs/s",
-               f"sweep engine, {label}: {n_seeds / best:.0f} Q-learning runs/s ({n_seeds} runs in {best:.1f} s)")
+               f"sweep engine, {label}: {n_seeds / best:.0f} Q-learning runs/s ({n_seeds:,} runs in "
+               f"{best:.1f} s)")
+    ratio = rates["Dask LocalCluster, 2 workers"] / rates["2 local workers"]
+    if n_seeds >= DASK_TARGET_RUNS:
+        note = f"target >= {TARGET_DASK} at {DASK_TARGET_RUNS:,} runs: " + (
+            "ok" if ratio >= TARGET_DASK else "under")
+    else:
+        note = (f"the target, >= {TARGET_DASK}, is at {DASK_TARGET_RUNS:,} runs, where the cluster's "
+                f"start weighs less: --sweep-runs {DASK_TARGET_RUNS} (about 4 minutes more)")
+    print(f"   Dask / 2 local workers: {ratio:.2f} ({note})")
+    record(f"sweep throughput, Dask LocalCluster against 2 local workers, {n_seeds} runs", "ql", ratio,
+           "ratio", f"a 2-worker Dask LocalCluster: {ratio:.2f}x the throughput of 2 local workers "
+           f"at {n_seeds:,} runs" + (f" (target >= {TARGET_DASK})" if n_seeds >= DASK_TARGET_RUNS else ""))
 
 
 def section_g(counts=(200, 1000, 5000)) -> None:
@@ -526,6 +624,45 @@ def section_g(counts=(200, 1000, 5000)) -> None:
                f"`aql run` with {n:,} accelerated seeds: {peak:.0f} MiB at the peak")
 
 
+def section_h(grid, repeats: int, seed_counts=(2, 4, 8, 16, 32)) -> None:
+    """Where a sweep stops staying in the main process: both ways, around the engine's threshold."""
+    from aql.runs import engine
+    from aql.runs.spec import make_spec
+
+    threshold = engine.IN_PROCESS_BELOW
+    print(f"\nh. small sweeps: in the main process against 2 local workers (the engine runs in "
+          f"process below {threshold:,} episode-states); Q-learning, 500 episodes on the "
+          f"{grid.n_states}-state reconstruction, one seed per task, wall, minimum of {repeats}, "
+          "interleaved")
+    crossover = None
+    for n_seeds in seed_counts:
+        spec = make_spec([grid], ["ql"], range(n_seeds), batch_seeds=1)
+        work = engine.work_of(engine.plan(spec)[2].items())
+        best = {"in process": np.inf, "2 workers": np.inf}
+        for _ in range(repeats):
+            for label in best:
+                saved = engine.IN_PROCESS_BELOW
+                engine.IN_PROCESS_BELOW = 0  # the threshold off: jobs alone decides
+                try:
+                    with tempfile.TemporaryDirectory() as folder:
+                        started = time.perf_counter()
+                        engine.run_sweep(spec, folder, jobs=1 if label == "in process" else 2)
+                        best[label] = min(best[label], time.perf_counter() - started)
+                finally:
+                    engine.IN_PROCESS_BELOW = saved
+        chosen = "in process" if work < threshold else "2 workers"
+        if crossover is None and best["2 workers"] < best["in process"]:
+            crossover = work
+        print(f"   {n_seeds:3} seeds ({work / 1e6:5.1f} M episode-states): in process "
+              f"{best['in process'] * 1e3:6.0f} ms, 2 workers {best['2 workers'] * 1e3:6.0f} ms; "
+              f"the engine chooses {chosen}")
+    found = (f"2 workers first win at {crossover / 1e6:.1f} M episode-states" if crossover
+             else "2 workers won at none of these sizes (a loaded machine?)")
+    print(f"   {found}; the engine's threshold: {threshold / 1e6:.1f} M")
+    record("small sweeps, where 2 workers start to win", "ql", crossover or np.nan,
+           "episode-states", f"{found} (aql.runs.engine.IN_PROCESS_BELOW: {threshold / 1e6:.1f} M)")
+
+
 def write_figures() -> None:
     import pandas as pd
 
@@ -539,25 +676,36 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer seeds and repetitions")
     parser.add_argument("--tutorial", action="store_true",
                         help="also time the tutorial-style baseline (slow)")
+    parser.add_argument("--sweep-runs", type=int,
+                        default=int(os.environ.get("AQL_BENCH_SWEEP_RUNS", 200)),
+                        help="runs of section f's sweeps (default 200, or $AQL_BENCH_SWEEP_RUNS); "
+                             f"the Dask target is at {DASK_TARGET_RUNS:,}, about 4 minutes more")
     args = parser.parse_args()
     quick = args.quick
     grid = aql.load_map()
     c_reference.build()
     machine()
+    section_startup(2 if quick else 5)
     section_a(grid, list(range(4 if quick else 8)), 4 if quick else 10)
     blame_cost()
-    section_b(grid, 1 if quick else 3)
+    section_b(grid, 1 if quick else 2, (200,) if quick else (200, 2000))
     section_c(grid, (100, 500, 2000) if quick else (100, 250, 500, 1000, 2000),
               (20, 50, 100), list(range(2 if quick else 4)), 2 if quick else 6)
     section_d(grid, 50 if quick else 200)
-    section_f(1 if quick else 3)
+    section_f(1 if quick else 3, args.sweep_runs)
     section_g((200, 1000) if quick else (200, 1000, 5000))
+    section_h(grid, 1 if quick else 3)
     if args.tutorial:
         rates = {}
         for algorithm in ALGORITHMS:
             contest = Contest(algorithm, grid, Config(), range(4), with_run=False).measure(3)
             rates[algorithm] = contest.steps / contest.per_run("call")
         section_e(grid, rates, 1 if quick else 2)
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (np.nan,) * 3
+    print(f"\nload average at the end: {', '.join(f'{x:.2f}' for x in load)}")
+    record("load average, end of the benchmark", "", load[0], "processes",
+           f"load average {START_LOAD[0]:.2f} at the start, {load[0]:.2f} at the end (1-minute; "
+           "others running on the cores inflate every wall-clock figure)")
     write_figures()
 
 
