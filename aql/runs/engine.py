@@ -78,14 +78,15 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
                            "version on every worker")
     started = time.perf_counter()
     run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
-    table = records_table([run(seed) for seed in task.seeds], task.record_episodes)
+    table = records_table((run(seed) for seed in task.seeds), task.record_episodes)
     write_partition(Path(parts), key, task.seeds, table)
     return key, len(task.seeds), time.perf_counter() - started
 
 
 def records_table(records, record_episodes):
-    """The pyarrow Table of a task's runs: one row per run (:func:`aql.runs.records.run_row`),
-    the chosen per-episode arrays as ``episode_*`` list columns."""
+    """The pyarrow Table of a task's runs (an iterable of RunRecords, each dropped once its row is
+    taken): one row per run (:func:`aql.runs.records.run_row`), the chosen per-episode arrays as
+    ``episode_*`` list columns."""
     import pyarrow as pa
 
     from .arrow import array
