@@ -207,7 +207,8 @@ def main(args) -> int:
     spec = make_spec([grid], algorithms, seeds, config, args.root_seed, tuple(EPISODE_ARRAYS),
                      tracked, args.batch_seeds, name=args.out.stem)
     started = time.perf_counter()
-    load_compiled_loop()
+    if args.scheduler is None:  # on Dask the workers load it
+        load_compiled_loop()
     bar = ProgressBar(f"{'+'.join(algorithms)}", enabled=not args.quiet)
     table = TableWriter(Sweep(store, spec, *plan(spec)), args.out)
     try:

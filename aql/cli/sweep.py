@@ -62,7 +62,8 @@ def main(args) -> int:
 
         sweep = sweep_as_stored(args.out, spec)
     else:
-        load_compiled_loop()
+        if args.scheduler is None:  # on Dask the workers load it
+            load_compiled_loop()
         bar = ProgressBar(spec.name, enabled=not args.quiet)
         try:
             sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)
