@@ -7,6 +7,10 @@ still run the old equations. So the cache lives in a folder named by a hash
 of every compiled module's source; any edit starts a fresh folder. Every
 compiled module imports this one before its first ``@njit``, which is what
 makes the setting take effect.
+
+:func:`without_unused_imports` is how aql's commands load that cache quickly:
+without the modules numba imports on its first load for features aql's loop
+does not use.
 """
 
 from __future__ import annotations
