@@ -164,17 +164,22 @@ class TableWriter:
         for point, key in self.order[self.written:]:
             self._write(point, key)
         self.written = len(self.order)
-        self.writer.close()
-        if self.sink is not None:
-            self.sink.close()
+        self._close()
         os.replace(self.temporary, self.out)
         return self.rows
 
     def discard(self) -> None:
         """Close and delete the temporary file (nothing of it is left when the run stops)."""
+        self._close()
+        self.temporary.unlink(missing_ok=True)
+
+    def _close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
         if self.sink is not None:
             self.sink.close()
-        self.temporary.unlink(missing_ok=True)
+            self.sink = None
 
 
 def write_table(sweep, out: Path) -> int:
