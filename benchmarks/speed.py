@@ -573,14 +573,14 @@ def section_f(repeats: int, n_seeds: int = 200) -> None:
     from aql.runs.engine import run_sweep
     from aql.runs.spec import make_spec
 
-    print(f"\nf. sweep throughput: {n_seeds:,} Q-learning seeds on the reconstruction through the "
-          f"sweep engine (a fresh store each time; wall, minimum of {repeats}; tasks of 25 seeds)")
     spec = make_spec([aql.load_map()], ["ql"], range(n_seeds), batch_seeds=25)
     rates = {}
     contenders = (("1 local worker", 1, None), ("2 local workers", 2, None),
                   ("Dask LocalCluster, 2 workers", 2, "local"))
-    if n_seeds > 2000:  # the single worker adds nothing to the comparison but minutes
-        contenders = contenders[1:]
+    if n_seeds > 2000:  # the single worker and repetitions add nothing to the comparison but minutes
+        contenders, repeats = contenders[1:], 1
+    print(f"\nf. sweep throughput: {n_seeds:,} Q-learning seeds on the reconstruction through the "
+          f"sweep engine (a fresh store each time; wall, minimum of {repeats}; tasks of 25 seeds)")
     for label, jobs, scheduler in contenders:
         best = np.inf
         for _ in range(repeats):
