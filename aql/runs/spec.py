@@ -144,9 +144,9 @@ class MapSource:
         return int(shortest_path_length(self.grid()))
 
     def grid(self):
-        from ..world.grid import parse_map
-
-        return parse_map(self.text, self.path or self.name)
+        """The parsed map (parsed once per text: parsing checks that a goal can be reached, a
+        breadth-first search that ``aql run`` would otherwise pay four times)."""
+        return _parsed_map(self.text, self.path or self.name)
 
     def runner(self, algorithm, config, root_seed, tracked_pairs):
         """``run(seed) -> RunRecord`` for many seeds of one config: the world is built once."""
@@ -158,6 +158,13 @@ class MapSource:
         world = build_world(grid, config.slip, config.slip_model)
         return lambda seed: run_in_world(algorithm, seed, config, world, grid.source, root_seed,
                                          tracked_pairs)
+
+
+@lru_cache(maxsize=256)
+def _parsed_map(text: str, source: str):
+    from ..world.grid import parse_map
+
+    return parse_map(text, source)
 
 
 @dataclass(frozen=True)
