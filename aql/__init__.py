@@ -10,7 +10,8 @@ Gymnasium is imported, else when it is (:mod:`aql.world.registration`).
 from __future__ import annotations
 
 import importlib
-import sys
+
+from .world.registration import register_when_gymnasium_loads
 
 _EXPORTS = {
     "Config": "aql.config", "ConfigError": "aql.config",
@@ -33,7 +34,5 @@ def __getattr__(name: str):
 def __dir__():
     return sorted(set(globals()) | set(_EXPORTS))
 
-
-from .world.registration import register_when_gymnasium_loads  # noqa: E402
 
 register_when_gymnasium_loads()
