@@ -74,6 +74,18 @@ def version() -> str:
         return "unknown (not installed)"
 
 
+def load_compiled_loop() -> None:
+    """Load the compiled loop from numba's cache (compiling it on a first run) before a command's
+    runs start: without the scipy.linalg and cffi numba would import for nothing
+    (:func:`aql.jit.without_unused_imports`; a command compiles nothing else), and before any
+    worker forks, so that each inherits it."""
+    from ..jit import without_unused_imports
+    from ..runs.experiment import warm_up
+
+    with without_unused_imports():
+        warm_up()
+
+
 def build_parser() -> Parser:
     parser = Parser(prog="aql", description=DESCRIPTION, epilog=EXAMPLES,
                     formatter_class=argparse.RawDescriptionHelpFormatter)

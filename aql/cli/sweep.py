@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import UsageError
+from . import UsageError, load_compiled_loop
 from .progress import ProgressBar
 
 
@@ -76,7 +76,9 @@ def main(args) -> int:
 
         sweep = sweep_as_stored(args.out, spec)
     else:
-        # runs computed: grid points that an option cannot change (Q-learning under an option of
+        if args.scheduler is None:  # on Dask the workers load it
+            load_compiled_loop()
+                # runs computed: grid points that an option cannot change (Q-learning under an option of
         # the accelerated algorithm alone) share their tasks, so the table has more rows
         bar = ProgressBar(spec.name, enabled=not args.quiet, unit="runs computed")
         try:

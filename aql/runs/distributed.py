@@ -93,8 +93,11 @@ def check_tls_config(scheduler: str) -> None:
 
 
 def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprint: str,
-             retries: int = 3) -> None:
-    """Compute ``tasks`` ([(key, task)]) on a Dask cluster; see the module docstring."""
+             retries: int = 3, stored=None) -> None:
+    """Compute ``tasks`` ([(key, task)]) on a Dask cluster; see the module docstring.
+    ``stored(key)``, in this process, as each task's partition is in place."""
+    from distributed import Client, LocalCluster, as_completed
+
     from .engine import compute_task
 
     if not tasks:
@@ -105,7 +108,13 @@ def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprin
         futures = [client.submit(compute_task, task, key, str(parts), fingerprint,
                                  key=f"aql-task-{key}", pure=False, retries=retries)
                    for key, task in tasks]
-        _gather(client, futures, scheduler, sum(len(t.seeds) for _, t in tasks), progress)
+        done = 0
+        for future in as_completed(futures):
+            key, runs, _ = future.result()
+            done += runs
+            progress(done, total)
+            if stored is not None:
+                stored(key)
     except BaseException:
         if futures:
             client.cancel(futures, force=True)

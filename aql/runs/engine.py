@@ -76,27 +76,34 @@ def compute_task(task: Task, key: str, parts: str, fingerprint: str) -> tuple[st
     worker whose aql differs refuses, rather than store results under a key
     that does not describe them.
     """
-    import pyarrow as pa
-
-    from .records import episode_arrays, run_row
-
     if _code_fingerprint() != fingerprint:
         raise StoreError(f"a worker's aql code differs from the client's (result code "
                          f"{_code_fingerprint()[:12]} against {fingerprint[:12]}); install the "
                          "same version on every worker")
     started = time.perf_counter()
-    rows = []
     run = task.source.runner(task.algorithm, task.config, task.root_seed, task.tracked_pairs)
-    for seed in task.seeds:
-        record = run(seed)
+    table = records_table((run(seed) for seed in task.seeds), task.record_episodes)
+    write_partition(Path(parts), key, task.seeds, table)
+    return key, len(task.seeds), time.perf_counter() - started
+
+
+def records_table(records, record_episodes):
+    """The pyarrow Table of a task's runs (an iterable of RunRecords, each dropped once its row is
+    taken): one row per run (:func:`aql.runs.records.run_row`), the chosen per-episode arrays as
+    ``episode_*`` list columns."""
+    import pyarrow as pa
+
+    from .arrow import array
+    from .records import episode_arrays, run_row
+
+    rows = []
+    for record in records:
         row = run_row(record)
-        for name, values in episode_arrays(record, task.record_episodes).items():
+        for name, values in episode_arrays(record, record_episodes).items():
             row[f"episode_{name}"] = values
         rows.append(row)
     columns = {name: [row.get(name) for row in rows] for name in _ordered_names(rows)}
-    table = nan_to_null(pa.table({name: _column(values) for name, values in columns.items()}))
-    write_partition(Path(parts), key, task.seeds, table)
-    return key, len(task.seeds), time.perf_counter() - started
+    return nan_to_null(pa.table({name: array(values) for name, values in columns.items()}))
 
 
 def _ordered_names(rows) -> list[str]:
@@ -107,15 +114,6 @@ def _ordered_names(rows) -> list[str]:
     return list(names)
 
 
-def _column(values):
-    import numpy as np
-    import pyarrow as pa
-
-    if values and isinstance(values[0], np.ndarray):
-        return pa.array([np.asarray(v) for v in values])
-    return pa.array(values)
-
-
 def nan_to_null(table):
     """``table`` with every float NaN of its scalar columns a null.
 
@@ -124,13 +122,14 @@ def nan_to_null(table):
     a null is missing to every reader, and pandas still reads it as NaN.
     """
     import pyarrow as pa
-    import pyarrow.compute as pc
+
+    from .arrow import nan_as_null
 
     for i, field in enumerate(table.schema):
         if pa.types.is_floating(field.type):
             column = table.column(i)
-            if pc.any(pc.is_nan(column)).as_py():
-                nulled = pc.if_else(pc.is_nan(column), pa.scalar(None, field.type), column)
+            nulled = pa.chunked_array([nan_as_null(chunk) for chunk in column.chunks], field.type)
+            if nulled.null_count != column.null_count:
                 table = table.set_column(i, field, nulled)
     return table
 
@@ -168,16 +167,34 @@ def _kill(pool) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
+# Below this much work (episode-states: seeds x episodes x states, summed over the tasks) a sweep
+# runs in this process: starting workers and handing them tasks costs about 40 ms on this 2-core
+# machine, and a run costs about 50 ns per episode-state (10.6 ms for a Q-learning run of 500
+# episodes on the 400-state reconstruction, 288 ms on a 10,000-state map), so two workers win from
+# about 80 ms of work, 1.6 million episode-states (eight runs of the paper's protocol).
+# benchmarks/speed.py (section h) measures both sides of it.
+IN_PROCESS_BELOW = 1_500_000
+
+
+def work_of(tasks) -> int:
+    """The episode-states of ``tasks`` ([(key, task)]): what a run's cost grows with."""
+    return sum(len(t.seeds) * t.config.episodes * t.source.n_states for _, t in tasks)
+
+
 def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: str,
-              retries: int = 2) -> None:
-    """Compute ``tasks`` ([(key, task)]) on ``jobs`` local processes (in this one if jobs == 1)."""
+              retries: int = 2, stored: Callable[[str], None] | None = None) -> None:
+    """Compute ``tasks`` ([(key, task)]) on ``jobs`` local processes; in this one if jobs == 1,
+    if there is one task, or if they are less work than :data:`IN_PROCESS_BELOW`.
+    ``stored(key)``, in this process, as each task's partition is in place."""
+    stored = stored or (lambda key: None)
     total = sum(len(t.seeds) for _, t in tasks)
     done = 0
-    if jobs <= 1 or len(tasks) <= 1:
+    if jobs <= 1 or len(tasks) <= 1 or work_of(tasks) < IN_PROCESS_BELOW:
         for key, task in tasks:
             _, runs, _ = compute_task(task, key, str(parts), fingerprint)
             done += runs
             progress(done, total)
+            stored(key)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -201,6 +218,7 @@ def run_local(tasks, parts: Path, jobs: int, progress: Progress, fingerprint: st
                 del pending[key]
                 done += runs
                 progress(done, total)
+                stored(key)
             pool.shutdown(wait=True)
         except BrokenProcessPool:
             _kill(pool)
@@ -261,16 +279,20 @@ class Sweep:
     def task_tables(self, columns=None):
         """Per task of every grid point, in order: (point, pyarrow Table of its runs, identity
         columns first). One task's runs at a time in memory, whatever the number of seeds."""
-        import pyarrow as pa
-
         for point, keys in zip(self.points, self.keys):
             identity = self.identity(point)
             for key in keys:
-                table = self._read(key, columns)
-                n = table.num_rows
-                for i, (name, value) in enumerate(identity.items()):
-                    table = table.add_column(i, name, pa.array([value] * n))
-                yield point, table
+                yield point, self.task_table(key, identity, columns)
+
+    def task_table(self, key: str, identity: dict, columns=None):
+        """One task's runs as a pyarrow Table, the ``identity`` columns first."""
+        from .arrow import array
+
+        table = self._read(key, columns)
+        n = table.num_rows
+        for i, (name, value) in enumerate(identity.items()):
+            table = table.add_column(i, name, array([value] * n))
+        return table
 
     def point_tables(self, columns=None):
         """Per grid point, in order: (point, pyarrow Table of all its runs)."""
@@ -309,24 +331,25 @@ def explode_episodes(table):
     ``outcome`` and ``greedy_end`` become their names."""
     import numpy as np
     import pyarrow as pa
-    import pyarrow.compute as pc
 
+    from .arrow import array, list_offsets, list_values, strings_of_codes, to_numpy
     from .records import EPISODE_CODES
 
     lists = [c for c in table.column_names if c.startswith("episode_")]
     if not lists:
         raise ValueError("this sweep recorded no per-episode arrays (spec: record_episodes)")
-    first = table.column(lists[0]).combine_chunks()
-    parents = pc.list_parent_indices(first)
-    lengths = pc.list_value_length(first).to_numpy(zero_copy_only=False)
-    columns = {"algorithm": pc.take(table.column("algorithm"), parents),
-               "seed": pc.take(table.column("seed"), parents),
-               "episode": pa.array(np.concatenate([np.arange(1, n + 1) for n in lengths]))}
+    lengths = np.diff(list_offsets(table.column(lists[0]).combine_chunks()))
+    parents = np.repeat(np.arange(len(lengths)), lengths)
+    algorithms, codes = np.unique(np.array(table.column("algorithm").to_pylist(), dtype=object),
+                                  return_inverse=True)
+    columns = {"algorithm": strings_of_codes(codes[parents], list(algorithms)),
+               "seed": array(to_numpy(table.column("seed"))[parents]),
+               "episode": array(np.concatenate([np.arange(1, n + 1) for n in lengths]))}
     for name in lists:
-        values = pc.list_flatten(table.column(name).combine_chunks())
+        values = list_values(table.column(name).combine_chunks())
         short = name.removeprefix("episode_")
         if short in EPISODE_CODES:
-            values = pa.array(np.array(EPISODE_CODES[short], dtype=object)[values.to_numpy()])
+            values = strings_of_codes(to_numpy(values), EPISODE_CODES[short])
         columns[short] = values
     return pa.table(columns)
 
@@ -360,7 +383,8 @@ def _manifest_point(point, keys) -> dict:
 
 
 def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None,
-              scheduler: str | None = None, progress: Progress | None = None) -> Sweep:
+              scheduler: str | None = None, progress: Progress | None = None,
+              stored: Callable[[str], None] | None = None) -> Sweep:
     """Compute every missing task of ``spec`` into the store ``out`` and return the sweep.
 
     ``jobs``: worker processes (default: every core). ``scheduler``: None for
@@ -368,7 +392,9 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
     ``jobs`` workers on 127.0.0.1, or a Dask scheduler address (``tcp://host:8786``,
     ``tls://host:8786``; its workers must see ``out`` at the same path; see
     :mod:`aql.runs.distributed` for what a scheduler exposes). ``out`` None: a temporary
-    folder (nothing kept). ``progress(done_runs, total_runs)`` as tasks finish.
+    folder (nothing kept). ``progress(done_runs, total_runs)`` as tasks finish. ``stored(key)``
+    for every task whose partition is in the store: at the start for those already there, then
+    as each is computed, in this process (``aql run`` writes its table meanwhile).
     """
     if out is None:
         import tempfile
@@ -426,17 +452,21 @@ def _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, t
         total = sum(len(t.seeds) for t in tasks.values())
         already = total - sum(len(t.seeds) for _, t in missing)
         progress(already, total)
+        waiting = {key for key, _ in missing}
+        for key in tasks:
+            if stored is not None and key not in waiting:
+                stored(key)
         report = lambda done, _total: progress(already + done, total)  # noqa: E731
         previous = signal.getsignal(signal.SIGTERM)
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, _raise_terminated)
         try:
             if scheduler is None:
-                run_local(missing, parts, jobs, report, fingerprint)
+                run_local(missing, parts, jobs, report, fingerprint, stored=stored)
             else:
                 from .distributed import run_dask
 
-                run_dask(missing, parts, scheduler, jobs, report, fingerprint)
+                run_dask(missing, parts, scheduler, jobs, report, fingerprint, stored=stored)
         except KeyboardInterrupt as stop:
             finished = sum(1 for key, task in missing if _is_done(parts, key, task))
             name = "SIGTERM" if isinstance(stop, Terminated) else "SIGINT"

@@ -50,8 +50,6 @@ from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config, ConfigError
 from ..paths import MAPS_DIR
 
@@ -182,9 +180,9 @@ class MapSource:
         return int(shortest_path_length(self.grid()))
 
     def grid(self):
-        from ..world.grid import parse_map
-
-        return parse_map(self.text, self.path or self.name)
+        """The parsed map (parsed once per text: parsing checks that a goal can be reached, a
+        breadth-first search that ``aql run`` would otherwise pay four times)."""
+        return _parsed_map(self.text, self.path or self.name)
 
     def runner(self, algorithm, config, root_seed, tracked_pairs):
         """``run(seed) -> RunRecord`` for many seeds of one config: the world is built once."""
@@ -196,6 +194,13 @@ class MapSource:
         world = build_world(grid, config.slip, config.slip_model)
         return lambda seed: run_in_world(algorithm, seed, config, world, grid.source, root_seed,
                                          tracked_pairs)
+
+
+@lru_cache(maxsize=256)
+def _parsed_map(text: str, source: str):
+    from ..world.grid import parse_map
+
+    return parse_map(text, source)
 
 
 @dataclass(frozen=True)
@@ -655,27 +660,6 @@ def _parse(data, label, base, path) -> Spec:
     return spec
 
 
-class UniqueKeyLoader(yaml.SafeLoader):
-    """yaml's safe loader, refusing a mapping that gives a key twice (yaml would keep the last)."""
-
-    def construct_mapping(self, node, deep=False):
-        seen = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)
-            try:
-                repeated = key in seen
-            except TypeError:  # an unhashable key: yaml's own error says so
-                break
-            if not repeated:
-                seen[key] = key_node.start_mark.line + 1
-            else:
-                first = seen[key]
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} is given twice (first on line {first}); give it once",
-                    key_node.start_mark)
-        return super().construct_mapping(node, deep)
-
-
 def check_grid_size(worlds: int, readings, swept, algorithms, n_seeds: int, batch: int) -> None:
     """Refuse, before any map is generated or any point planned, a grid larger than
     :data:`MAX_GRID_POINTS` or with more than :data:`MAX_TASKS` tasks (counted, not made)."""
@@ -708,11 +692,39 @@ def _entry_count(entry) -> int:
     return 1
 
 
+def unique_key_loader():
+    """yaml's safe loader, refusing a mapping that gives a key twice (yaml would keep the last);
+    made on first use, so that importing this module does not import yaml."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    repeated = key in seen
+                except TypeError:  # an unhashable key: yaml's own error says so
+                    break
+                if not repeated:
+                    seen[key] = key_node.start_mark.line + 1
+                else:
+                    first = seen[key]
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {key!r} is given twice (first on line {first}); give it once",
+                        key_node.start_mark)
+            return super().construct_mapping(node, deep)
+
+    return UniqueKeyLoader
+
+
 def load_spec(path: str | Path) -> Spec:
     """Read and check a spec file (YAML; a key given twice in a mapping is refused)."""
+    import yaml  # here, not at the top: aql run makes its spec without one
+
     path = Path(path)
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=UniqueKeyLoader)
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=unique_key_loader())
     except FileNotFoundError:
         raise SpecError(f"{path}: no such spec file") from None
     except (OSError, UnicodeDecodeError) as error:

@@ -178,10 +178,9 @@ def read_partition(parts: Path, key: str, seeds, columns=None):
     if not path.is_file():
         raise BadPartition(path, "missing")
     try:
-        footer = pq.ParquetFile(path)
-        schema = footer.schema_arrow
-        metadata = schema.metadata or {}
-        table = footer.read(columns=columns)
+        with pq.ParquetFile(path) as footer:  # not pq.read_table: pyarrow.dataset imports pandas
+            metadata = footer.schema_arrow.metadata or {}
+            table = footer.read(columns=columns)
     except Exception as error:  # noqa: BLE001 - damaged pages can fail in any way
         raise _unreadable(path, error) from None
     _check_metadata(path, metadata, table.num_rows, key, seeds)
