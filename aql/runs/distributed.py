@@ -96,8 +96,6 @@ def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprin
              retries: int = 3, stored=None) -> None:
     """Compute ``tasks`` ([(key, task)]) on a Dask cluster; see the module docstring.
     ``stored(key)``, in this process, as each task's partition is in place."""
-    from distributed import Client, LocalCluster, as_completed
-
     from .engine import compute_task
 
     if not tasks:
@@ -108,13 +106,7 @@ def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprin
         futures = [client.submit(compute_task, task, key, str(parts), fingerprint,
                                  key=f"aql-task-{key}", pure=False, retries=retries)
                    for key, task in tasks]
-        done = 0
-        for future in as_completed(futures):
-            key, runs, _ = future.result()
-            done += runs
-            progress(done, total)
-            if stored is not None:
-                stored(key)
+        _gather(client, futures, scheduler, sum(len(t.seeds) for _, t in tasks), progress, stored)
     except BaseException:
         if futures:
             client.cancel(futures, force=True)
@@ -125,9 +117,10 @@ def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprin
             cluster.close()
 
 
-def _gather(client, futures, scheduler: str, total: int, progress) -> None:
-    """Wait for every future, reporting runs as tasks finish; StoreError if no worker has been
-    connected for :func:`no_worker_seconds`."""
+def _gather(client, futures, scheduler: str, total: int, progress, stored=None) -> None:
+    """Wait for every future, reporting runs as tasks finish (and ``stored(key)`` as each task's
+    partition is in place); StoreError if no worker has been connected for
+    :func:`no_worker_seconds`."""
     from distributed import wait
 
     from .store import StoreError
@@ -141,10 +134,12 @@ def _gather(client, futures, scheduler: str, total: int, progress) -> None:
         except TimeoutError:
             finished = set()
         for future in finished:
-            _, runs, _ = future.result()
+            key, runs, _ = future.result()
             done_runs += runs
             done_tasks += 1
             progress(done_runs, total)
+            if stored is not None:
+                stored(key)
         if client.scheduler_info().get("workers"):
             last_worker = time.monotonic()
         elif pending and time.monotonic() - last_worker > limit:

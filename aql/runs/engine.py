@@ -420,7 +420,7 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
     new_files = [root / name for name in ("manifest.json", ".lock") if not (root / name).exists()]
     try:
         return _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, tasks,
-                             fingerprint)
+                             fingerprint, stored)
     except BaseException:
         if holder is None and not has_partitions(root):  # remove what this sweep made
             if made is not None:
@@ -431,7 +431,7 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
 
 
 def _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, tasks,
-                  fingerprint) -> Sweep:
+                  fingerprint, stored=None) -> Sweep:
     """:func:`run_sweep`'s work once the plan is made: the lock, the manifest, the tasks."""
     parts = root / "parts"
     if parts.exists() and not parts.is_dir():
