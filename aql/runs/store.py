@@ -94,26 +94,44 @@ def column_checksum(column) -> str:
 
 
 def _feed(digest, array) -> None:
+    """Feed ``array``'s length, nulls, list lengths and values to ``digest``, from its buffers
+    (no pyarrow.compute and no ``to_numpy`` of a nullable array: both import pandas)."""
     import numpy as np
     import pyarrow as pa
-    import pyarrow.compute as pc
+
+    from .arrow import list_offsets, to_numpy
 
     kind = array.type
     digest.update(f"{len(array)}:{array.null_count};".encode())
+    null = np.zeros(len(array), dtype=bool)
     if array.null_count:
-        digest.update(np.packbits(array.is_null().to_numpy(zero_copy_only=False)).tobytes())
+        validity = array.buffers()[0]
+        if validity is None:  # a null array: every value null
+            null = np.ones(len(array), dtype=bool)
+        else:
+            bits = np.unpackbits(np.frombuffer(validity, np.uint8), bitorder="little")
+            null = ~bits[array.offset:array.offset + len(array)].astype(bool)
+        digest.update(np.packbits(null).tobytes())
     if pa.types.is_null(kind):
         return
     if pa.types.is_list(kind) or pa.types.is_large_list(kind):
-        lengths = pc.list_value_length(array)
-        if array.null_count:
-            lengths = lengths.fill_null(0)
-        digest.update(b"list;" + lengths.to_numpy(zero_copy_only=False).astype(np.int64).tobytes())
-        _feed(digest, pc.list_flatten(array))
+        offsets = list_offsets(array)
+        lengths = np.where(null, 0, np.diff(offsets))
+        digest.update(b"list;" + lengths.astype(np.int64).tobytes())
+        _feed(digest, array.values.slice(offsets[0], offsets[-1] - offsets[0]))
     elif pa.types.is_integer(kind) or pa.types.is_floating(kind) or pa.types.is_boolean(kind):
-        if array.null_count:
-            array = array.fill_null(False if pa.types.is_boolean(kind) else 0)
-        values = np.ascontiguousarray(array.to_numpy(zero_copy_only=False))
+        if array.null_count:  # the values under a null read as 0 (False)
+            data = array.buffers()[1]
+            if pa.types.is_boolean(kind):
+                bits = np.unpackbits(np.frombuffer(data, np.uint8), bitorder="little")
+                values = bits[array.offset:array.offset + len(array)].astype(bool)
+            else:
+                dtype = np.dtype(kind.to_pandas_dtype())
+                values = np.frombuffer(data, dtype, count=len(array), offset=array.offset * dtype.itemsize)
+            values = np.where(null, np.zeros(1, dtype=values.dtype), values)
+        else:
+            values = to_numpy(array)
+        values = np.ascontiguousarray(values)
         digest.update(f"{values.dtype.str};".encode() + values.tobytes())
     else:  # text, or any other type: its values as JSON
         digest.update(f"{'text' if pa.types.is_string(kind) else kind};".encode()
@@ -179,7 +197,8 @@ def read_partition(parts: Path, key: str, seeds, columns=None):
         raise BadPartition(path, "missing")
     try:
         with pq.ParquetFile(path) as footer:  # not pq.read_table: pyarrow.dataset imports pandas
-            metadata = footer.schema_arrow.metadata or {}
+            schema = footer.schema_arrow
+            metadata = schema.metadata or {}
             table = footer.read(columns=columns)
     except Exception as error:  # noqa: BLE001 - damaged pages can fail in any way
         raise _unreadable(path, error) from None
