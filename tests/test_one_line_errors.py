@@ -59,6 +59,9 @@ class FullDisk:
     def write_table(self, table):
         raise OSError(errno.ENOSPC, "No space left on device")
 
+    def close(self):
+        pass
+
 
 def test_a_full_disk_while_the_table_is_written(tmp_path, capsys, monkeypatch):
     import pyarrow.csv as pacsv
@@ -113,15 +116,15 @@ def test_parts_replaced_by_a_file_is_one_line(tmp_path, capsys):
 def test_sigterm_while_the_table_is_written_is_one_line(tmp_path, capsys, monkeypatch):
     import aql.cli.run as run
 
-    real = run.write_table
+    real = run.TableWriter.finish  # the table's last tasks and its rename into place
 
-    def terminated(sweep, out):
+    def terminated(writer):
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(5)
-        return real(sweep, out)
+        return real(writer)
 
     before = signal.getsignal(signal.SIGTERM)
-    monkeypatch.setattr(run, "write_table", terminated)
+    monkeypatch.setattr(run.TableWriter, "finish", terminated)
     one_line_error(capsys, main(run_args(tmp_path / "x.csv")), "terminated (SIGTERM)", status=143)
     assert signal.getsignal(signal.SIGTERM) == before  # main puts the handler back
     assert temporaries(tmp_path) == [] and not (tmp_path / "x.csv").exists()
