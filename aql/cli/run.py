@@ -221,7 +221,7 @@ def own_store(store: Path) -> bool:
 
 def main(args) -> int:
     from ..provenance import write_sidecar
-    from ..runs.engine import Sweep, plan, run_sweep
+    from ..runs.engine import Sweep, check_tasks_fit, plan, run_sweep
     from ..runs.records import EPISODE_ARRAYS
     from ..runs.spec import check_root_seed, make_spec, parse_seeds
     from ..runs.store import StoreError, file_sha256, remove_if_no_work
@@ -241,11 +241,13 @@ def main(args) -> int:
     spec = make_spec([grid], algorithms, seeds, config, args.root_seed, tuple(EPISODE_ARRAYS),
                      tracked, args.batch_seeds, name=args.out.stem)
     started = time.perf_counter()
+    points, keys, tasks = plan(spec)
+    check_tasks_fit(tasks.values())  # before anything is made or compiled
     made = own_store(store)
     if args.scheduler is None:  # on Dask the workers load it
         load_compiled_loop()
     bar = ProgressBar(f"{'+'.join(algorithms)}", enabled=not args.quiet)
-    table = TableWriter(Sweep(store, spec, *plan(spec)), args.out)
+    table = TableWriter(Sweep(store, spec, points, keys, tasks), args.out)
     try:
         try:
             sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar,
