@@ -3,25 +3,19 @@ against the documented limits (aql.runs.spec) before anything is planned, genera
 
 from __future__ import annotations
 
-import re
 import subprocess
 import sys
 import time
 
 import pytest
 
+from cli_errors import one_line_error
 from aql.cli import main
 from aql.runs.spec import MAX_GRID_POINTS, MAX_SEEDS, SpecError, parse_spec
 
 BASE = {"maps": ["fig3_reconstruction"], "algorithms": ["ql"], "seeds": "0-1"}
 
 
-def one_line_error(capsys, code, expected):
-    err = capsys.readouterr().err
-    assert code == 2, err
-    lines = [l for l in err.strip().splitlines() if not re.match(r"^[a-z+]+: \d+/\d+ runs", l)]
-    assert len(lines) == 1 and lines[0].startswith("aql: error:"), err
-    assert expected in lines[0], err
 
 
 def refused_quickly(data, message, seconds=5.0):

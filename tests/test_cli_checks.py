@@ -4,7 +4,6 @@ bounds on what fits, one line for every kind of bad input."""
 from __future__ import annotations
 
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -13,19 +12,13 @@ from pathlib import Path
 
 import pytest
 
+from cli_errors import one_line_error
 from aql.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = "..FG\n.F..\nS...\n"
 
 
-def one_line_error(capsys, code, expected):
-    err = capsys.readouterr().err
-    assert code == 2, err
-    lines = [l for l in err.strip().splitlines() if not re.match(r"^[a-z+]+: \d+/\d+ runs", l)]
-    assert len(lines) == 1 and lines[0].startswith("aql: error:"), err
-    assert expected in lines[0], err
-    return lines[0]
 
 
 @pytest.fixture(scope="module")

@@ -4,25 +4,18 @@ it made and only that, and a sidecar is bound to its table's bytes."""
 from __future__ import annotations
 
 import json
-import re
 import shutil
 
 import pytest
 import yaml
 
+from cli_errors import one_line_error
 from aql.cli import main
 
 TINY = "..FG\n.F..\nS...\n"
 OTHER = "...G\n....\nSF..\n"
 
 
-def one_line_error(capsys, code, expected):
-    err = capsys.readouterr().err
-    assert code == 2, err
-    lines = [l for l in err.strip().splitlines() if not re.match(r"^[a-z+]+: \d+/\d+ runs", l)]
-    assert len(lines) == 1 and lines[0].startswith("aql: error:"), err
-    assert expected in lines[0], err
-    return lines[0]
 
 
 def run_args(out, map_file=None, *extra):

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import errno
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -15,18 +14,12 @@ import time
 import pytest
 import yaml
 
+from cli_errors import one_line_error
 from aql.cli import main
 
 TINY = "..FG\n.F..\nS...\n"
 
 
-def one_line_error(capsys, code, expected, status=2):
-    err = capsys.readouterr().err
-    assert code == status, err
-    lines = [l for l in err.strip().splitlines() if not re.match(r"^[a-z+]+: \d+/\d+ runs", l)]
-    assert len(lines) == 1 and lines[0].startswith("aql:"), err
-    assert expected in lines[0], err
-    return lines[0]
 
 
 def run_args(out, *extra):
