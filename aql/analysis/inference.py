@@ -489,16 +489,22 @@ def bootstrap(ev: Evidence, statistic, replicates: int = 200, seed: int = 2008) 
     """``statistic(ev, est)`` (a 1-d array) over ``replicates`` Poisson-bootstrap resamples of the
     maps and of the runs within each cell (each map and each run weighted by an independent
     Poisson(1) count), from ``numpy.random.default_rng(seed)``: an array replicates x values."""
+    return np.vstack([np.asarray(statistic(ev, estimates(ev, *weights)), dtype=float)
+                      for weights in resample_weights(ev, replicates, seed)])
+
+
+def resample_weights(ev: Evidence, replicates: int, seed: int):
+    """The resamples of :func:`bootstrap`, one after the other: ``(map_weight, ql_weight,
+    aql_weight)``, independent Poisson(1) counts per map, per Q-learning run and per accelerated
+    run, from ``numpy.random.default_rng(seed)``."""
     if not (isinstance(replicates, int) and replicates >= 1):
         raise InferenceError(f"replicates must be an integer >= 1, got {replicates!r}")
     rng = np.random.default_rng(seed)
-    out = []
     for _ in range(replicates):
         map_weight = rng.poisson(1.0, ev.n_maps)
         ql_weight = rng.poisson(1.0, len(ev.ql_code))
         aql_weight = rng.poisson(1.0, len(ev.aql_code))
-        out.append(np.asarray(statistic(ev, estimates(ev, map_weight, ql_weight, aql_weight)), dtype=float))
-    return np.vstack(out)
+        yield map_weight, ql_weight, aql_weight
 
 
 def interval(samples: np.ndarray, level: float = 0.90) -> tuple[np.ndarray, np.ndarray]:
