@@ -52,8 +52,11 @@ from .claims import CLAIMS, NOTEBOOKS, Claim, claims_table
 AGREES, DIFFERS, UNTESTABLE, DEPENDS = (
     "agrees", "differs", "not testable here", "depends on an open reading")
 VERDICTS = (AGREES, DIFFERS, UNTESTABLE, DEPENDS)
+# The shares of the inference's worlds in which a claim holds (aql.analysis.worlds), each with its
+# 90% interval: under the prior, given Q-learning's numbers, given both algorithms' numbers.
+WORLD_COLUMNS = tuple(f"p_holds_{w}{end}" for w in ("prior", "given_ql", "joint") for end in ("", "_low", "_high"))
 LEDGER_COLUMNS = ("id", "section", "quote", "kind", "scope", "readings", "ours", "verdict",
-                  "note", "notebook", "source")
+                  "note", "predicate", *WORLD_COLUMNS, "notebook", "source")
 
 # Every threshold a verdict uses: name -> (value, what it decides). The notebook writes them to
 # data/claims_rules.csv, so a number a note quotes from here is in data/ too.
@@ -93,6 +96,13 @@ RULES = {
                    "on the map"),
     "optimum_share": (0.5, "share of runs ending on the shortest path for 'converge to the optimal'"),
     "exact_gap": (1e-9, "largest numerical gap that counts as an identity (eq. (2), the blame)"),
+    "paper_margin_share": (0.5, "share of the paper's margin (287 - 81 = 206 episodes) by which the accelerated "
+                           "median convergence episode must precede Q-learning's for a claim of a margin "
+                           "('significantly', 'convincingly') to hold in a world"),
+    "posterior_agrees": (0.9, "share of the posterior given Q-learning's numbers (the inference's worlds) in "
+                         "whose worlds a claim about the worlds must hold for 'agrees'"),
+    "posterior_differs": (0.1, "share at or below which it 'differs'; between the two it 'depends', and "
+                          "the ledger says how much"),
 }
 
 
@@ -429,6 +439,90 @@ def _call(function, claim, sources):
     return function(sources, claim) if len(parameters) > 1 else function(sources)
 
 
+# Claims whose test is a predicate over the inference's worlds (aql.analysis.worlds.PREDICATES). The
+# verdict of a claim about the worlds (a predicate of level "world") follows its share of the posterior
+# given Q-learning's numbers (:func:`world_verdict`); a claim about one run (the paper's numbers) keeps
+# its evaluator's verdict, and the shares say how likely one run in those worlds is to show it.
+CLAIM_PREDICATES = {
+    "aql-verified-grid-world": "aql_faster",
+    "aql-faster-intro": "aql_faster",
+    "aql-faster-iv-b": "aql_faster",
+    "aql-faster-optimal-path-fig5": "aql_faster",
+    "aql-faster-abstract": "aql_faster_by_paper_margin",
+    "aql-convincingly-better-intro": "aql_faster_by_paper_margin",
+    "aql-performance-enhanced": "aql_faster_by_paper_margin",
+    "aql-significantly-faster-v": "aql_faster_by_paper_margin",
+    "rl-numerous-trials": "ql_numerous_trials",
+    "ql-needs-much-experience": "ql_numerous_trials",
+    "qt-converges-in-500-episodes": "both_optimal",
+    "ql-convergence-287": "ql_convergence_287",
+    "ql-final-length-35": "ql_final_35",
+    "ql-always-fell-early": "ql_always_fell_early",
+    "ql-never-visited-pairs": "ql_never_visited_early",
+    "aql-convergence-81": "aql_convergence_81",
+    "aql-final-length-33": "aql_final_33",
+    "optimal-path-33": "aql_final_33",
+}
+WORLD_PREDICATE_LEVELS = {"world", "run"}
+
+
+def _share_text(row, weighting: str) -> str:
+    p, low, high = (row[f"p_holds_{weighting}"], row[f"p_holds_{weighting}_low"], row[f"p_holds_{weighting}_high"])
+    return "no world" if is_nan(p) else f"{pct(p)} [{pct(low)}–{pct(high)}]"
+
+
+def world_verdict(row, evaluator_verdict: str) -> tuple[str, str]:
+    """The verdict of a claim tested over the inference's worlds, and the sentence it adds to the note.
+
+    ``row``: the claim's row of ``data/inference_claims.csv``. A claim about the worlds agrees when it
+    holds in at least ``posterior_agrees`` of the posterior given Q-learning's numbers, differs at or
+    below ``posterior_differs``, and depends between them. A claim about one run keeps
+    ``evaluator_verdict``. Where the posterior conditions on the predicate, the sentence says so."""
+    given = row["p_holds_given_ql"]
+    on = row.get("conditioned_on")
+    conditioned = [] if not isinstance(on, str) else [w for w in on.split(", ") if w]
+    text = (f"over the inference's worlds ({row['what']}): "
+            f"{_share_text(row, 'given_ql')} of the posterior given Q-learning's numbers, "
+            f"{_share_text(row, 'prior')} of the prior"
+            + ("" if row["algorithms"] == "ql" else " (over the worlds stage two ran)")
+            + f", {_share_text(row, 'joint')} given both algorithms' numbers")
+    if conditioned:
+        names = {"given_ql": "Q-learning's numbers", "joint": "both algorithms' numbers"}
+        text += ("; the posterior given " + " and given ".join(names[w] for w in conditioned)
+                 + " conditions on it, so its share there is high by construction")
+    if row["level"] != "world":
+        return evaluator_verdict, text + " (one run's chance: the paper's numbers are one run's)"
+    if is_nan(given):
+        return evaluator_verdict, text
+    if given >= rule("posterior_agrees"):
+        verdict = AGREES
+    elif given <= rule("posterior_differs"):
+        verdict = DIFFERS
+    else:
+        verdict = DEPENDS
+    return verdict, text + (f"; the verdict follows that share (agrees from {pct(rule('posterior_agrees'))}, "
+                            f"differs at {pct(rule('posterior_differs'))} or below)")
+
+
+def _with_worlds(row: dict, claim_id: str, sources: Sources) -> dict:
+    """``row`` with the claim's shares of the inference's worlds, joined by predicate name."""
+    name = CLAIM_PREDICATES.get(claim_id)
+    blank = {"predicate": "", **{c: float("nan") for c in WORLD_COLUMNS}}
+    if name is None:
+        return {**row, **blank}
+    table = sources.table("inference_claims")
+    if "inference_claims" not in row["source"]:
+        row = {**row, "source": (row["source"] + " data/inference_claims.csv").strip()}
+    hits = table[table["predicate"] == name]
+    if len(hits) != 1:
+        raise MissingFactError(f"data/inference_claims.csv has {len(hits)} rows of predicate {name!r}")
+    world = hits.iloc[0]
+    verdict, sentence = world_verdict(world, row["verdict"])
+    note = "; ".join(x for x in (sentence, str(row["note"] or "")) if x)
+    return {**row, "verdict": verdict, "note": note, "predicate": name,
+            **{c: float(world[c]) for c in WORLD_COLUMNS}}
+
+
 def build_ledger(sources: Sources | None = None, on_missing: str = "raise") -> pd.DataFrame:
     """The ledger: one row per claim of :data:`CLAIMS`, in order (:data:`LEDGER_COLUMNS`).
 
@@ -443,11 +537,12 @@ def build_ledger(sources: Sources | None = None, on_missing: str = "raise") -> p
     rows = []
     for claim in CLAIMS:
         try:
-            row = evaluate(claim, sources)
+            row = _with_worlds(evaluate(claim, sources), claim.id, sources)
         except MissingDataError as error:
             if on_missing == "raise":
                 raise
-            row = {"ours": "", "verdict": "", "note": f"missing: {error.path.name}", "source": ""}
+            row = {"ours": "", "verdict": "", "note": f"missing: {error.path.name}", "source": "",
+                   "predicate": CLAIM_PREDICATES.get(claim.id, ""), **{c: float("nan") for c in WORLD_COLUMNS}}
         b = base.loc[claim.id]
         rows.append({"id": claim.id, "section": b["section"], "quote": b["quote"], "kind": b["kind"],
                      "scope": b["scope"], "readings": b["readings"], **row, "notebook": b["notebook"]})

@@ -75,6 +75,32 @@ def claims_summary() -> str:
     return "\n".join(lines)
 
 
+def _share(row, weighting: str) -> str:
+    p = row[f"p_holds_{weighting}"]
+    if pd.isna(p):
+        return "no world"
+    return f"{100 * p:.0f}% [{100 * row[f'p_holds_{weighting}_low']:.0f}–{100 * row[f'p_holds_{weighting}_high']:.0f}]"
+
+
+def claims_worlds() -> str:
+    """The claims tested over the inference's worlds: in how much of each weighting they hold."""
+    ledger = _read("claims.csv")
+    weighed = ledger[ledger["predicate"].notna() & (ledger["predicate"] != "")]
+    lines = ["| claim | verdict | given Q-learning's numbers | prior | given both algorithms' numbers |",
+             "|---|---|---|---|---|"]
+    for row in weighed.itertuples(index=False):
+        row = row._asdict()
+        lines.append(f"| `{row['id']}` | {row['verdict']} | {_share(row, 'given_ql')} | {_share(row, 'prior')} "
+                     f"| {_share(row, 'joint')} |")
+    rules = _read("claims_rules.csv").set_index("rule")["value"].astype(float)
+    lines += ["", f"Shares in percent, [90% interval]. A claim about the worlds agrees from "
+                  f"{100 * rules['posterior_agrees']:.0f}% of the posterior given Q-learning's numbers, differs at "
+                  f"{100 * rules['posterior_differs']:.0f}% or below; a claim of a margin needs "
+                  f"{100 * rules['paper_margin_share']:.0f}% of the paper's 206 episodes "
+                  "(`data/claims_rules.csv`)."]
+    return "\n".join(lines)
+
+
 def claims_table() -> str:
     ledger = _read("claims.csv")
     lines = ["<details><summary>Every claim, with its verdict (data/claims.csv)</summary>", "",
@@ -117,6 +143,7 @@ def speed() -> str:
 BLOCKS = {
     "headline": headline,
     "claims_summary": claims_summary,
+    "claims_worlds": claims_worlds,
     "claims_table": claims_table,
     "studies": studies,
     "speed": speed,
