@@ -65,6 +65,21 @@ def test_cell_medians_by_hand():
     assert worlds.cell_medians(code, values, 4, w).tolist() == pytest.approx(expected, nan_ok=True)
 
 
+def test_pair_products_by_hand():
+    code = np.array([0, 0, 0, 1, 1, 2])
+    m = np.array([1, 0, 1, 1, 1, 1])
+    f = np.array([1, 1, 0, 1, 1, 1])
+    # cell 0: ordered pairs of distinct runs (i, j) with m_i and f_j: (0,1), (2,0), (2,1) of 6;
+    # cell 1: both ways of 2; cell 2, one run: the product of its shares
+    assert worlds.pair_products(code, m, f, 3).tolist() == pytest.approx([3 / 6, 1.0, 1.0])
+    # a run of weight 2 is two draws: cell 0 with weights 2, 1, 0 has draws a, a' (of run 0: m, f)
+    # and b (of run 1: f only). Ordered pairs of draws of different runs: a-b, a'-b, b-a, b-a';
+    # with m first and f second: a-b and a'-b, 2 of 4 (a-a' are the same run, not counted)
+    assert worlds.pair_products(code, m, f, 3, weights=[2, 1, 0, 1, 1, 1])[0] == pytest.approx(2 / 4)
+    # every draw of one run: the product of its shares
+    assert worlds.pair_products(code, m, f, 3, weights=[3, 0, 0, 1, 1, 1])[0] == pytest.approx(1.0)
+
+
 def test_world_shares_by_hand():
     # prior: scattered 1/2 shared by m1, m2; walls 1/2 on m3. Q-learning's likelihoods 1/2, 1, 0, so
     # the posterior given its numbers is m1 1/3, m2 2/3. Only m1 has an accelerated run matching too:
@@ -79,12 +94,17 @@ def test_world_shares_by_hand():
     assert h[("aql_faster_by_paper_margin", "given_ql")] == pytest.approx(1 / 3)
     # one run's numbers: m1 half its runs, m2 all of them, m3 none
     assert h[("ql_convergence_287", "prior")] == pytest.approx(0.25 * 0.5 + 0.25 * 1)
-    assert h[("ql_convergence_287", "given_ql")] == pytest.approx(1 / 3 * 0.5 + 2 / 3 * 1)
-    assert h[("ql_convergence_287", "joint")] == pytest.approx(0.5)
-    assert h[("aql_convergence_81", "given_ql")] == pytest.approx(1 / 3 * 0.5)
+    # given Q-learning's numbers, one *more* run: in m1 the run that matched is the only one near
+    # 287, so the other is not (pairs of distinct runs: 0 of 2); in m2 both are (2 of 2). Weighed by
+    # prior x likelihood (0.25 x 1/2 and 0.25 x 1): (0.125 x 0 + 0.25 x 1) / 0.375
+    assert h[("ql_convergence_287", "given_ql")] == pytest.approx(2 / 3)
+    assert h[("ql_convergence_287", "joint")] == pytest.approx(0.0)  # all on m1
+    assert h[("ql_always_fell_early", "given_ql")] == pytest.approx(2 / 3)  # m1's early goal is its other run
+    assert h[("aql_convergence_81", "given_ql")] == pytest.approx(1 / 3 * 0.5)  # other runs: no double dip
+    assert h[("aql_convergence_81", "joint")] == pytest.approx(0.0)  # m1's other accelerated run is at 210
     assert h[("aql_final_33", "prior")] == pytest.approx(0.25 + 0.25 * 0.5 + 0.5)
     assert h[("aql_final_33", "given_ql")] == pytest.approx(1 / 3 + 2 / 3 * 0.5)
-    assert h[("ql_always_fell_early", "given_ql")] == pytest.approx(1 / 3 * 0.5 + 2 / 3)
+    assert h[("aql_final_33", "joint")] == pytest.approx(1.0)  # m1's other run has 33 actions too
     # only m3's Q-learning runs end on the shortest path, and the posterior gives m3 nothing
     assert h[("both_optimal", "prior")] == pytest.approx(0.5)
     assert h[("both_optimal", "given_ql")] == pytest.approx(0.0)

@@ -28,9 +28,14 @@ world's seeds, a run that never converges later than any, e.g. "the
 accelerated median convergence episode is earlier than Q-learning's") or of
 *one run* (``level="run"``: the share of a world's runs for which it holds, as
 the paper's numbers are one run's, e.g. "Q-learning's run converges within
-the tolerance of 287"). Where a predicate is one of the observations the
-posterior conditions on, its ``given_ql`` (or ``joint``) share is 1 or close
-to it *by construction* (``conditioned_on`` names the weightings).
+the tolerance of 287"): the chance that one more run, in a world drawn from
+the weighting, shows it. Where the weighting's likelihood comes from the same
+runs as the predicate, the product of the two shares would favour the worlds
+where one run shows both, so distinct pairs of runs estimate it
+(:func:`pair_products`). Where a predicate is one of the observations the
+posterior conditions on, its ``given_ql`` (or ``joint``) share is high *by
+construction* (``conditioned_on`` names the weightings): it says how typical
+the paper's run is of the worlds that allow it, not whether the claim holds.
 
 Every share carries a 90% Poisson-bootstrap interval over maps and runs
 (:func:`aql.analysis.inference.resample_weights`, the inference's own
@@ -213,24 +218,23 @@ def world_predicates(ev: Evidence, values: RunValues, thresholds: Thresholds,
     return per_ql, per_aql
 
 
-def world_weights(ev: Evidence, est: inference.Estimates, kernel: str = "rejection") -> dict:
-    """The weights of each weighting, per Q-learning cell (``ql``) and per stage-two cell
-    (``aql``), each summing to 1 over the worlds it covers (all 0 if none has weight)."""
-    ql_cell = ev.aql_cells["ql_cell"].to_numpy()
-    per_cell = np.bincount(ql_cell, minlength=len(ev.ql_cells))[ql_cell]
-    post = inference.posterior_given_ql(ev, est, kernel)
-    joint = inference.joint_posterior(ev, est, kernel)
-
-    def normalised(w):
-        total = w.sum()
-        return w / total if total > 0 else np.zeros_like(w)
-
-    return {
-        "prior": {"ql": normalised(est.prior_ql.copy()),
-                  "aql": normalised(np.divide(est.prior_ql[ql_cell], per_cell))},
-        "given_ql": {"ql": post, "aql": normalised(np.divide(post[ql_cell], per_cell))},
-        "joint": {"ql": np.bincount(ql_cell, weights=joint, minlength=len(ev.ql_cells)), "aql": joint},
-    }
+def pair_products(code: np.ndarray, m: np.ndarray, f: np.ndarray, n_cells: int, weights=None) -> np.ndarray:
+    """Per cell, the share of ordered pairs of draws from two *different* runs whose first has
+    ``m`` and second has ``f``: ``(M F - S) / (W**2 - Q)``, with ``M``, ``F`` and ``W`` the
+    weighted counts of runs with ``m``, with ``f`` and of all runs, ``S`` the sum of ``w**2`` over
+    runs with both and ``Q`` over all (a run of weight w is w draws, as in a bootstrap resample).
+    With every weight 1 it is the U-statistic ``(M F - S) / (n (n - 1))``, an unbiased estimate
+    of P(m) P(f); the product of the two shares of the same runs would be biased towards the
+    cells where one run shows both. With runs from fewer than two different runs: that product."""
+    w = np.ones(len(code)) if weights is None else np.asarray(weights, dtype=float)
+    m, f = np.asarray(m, dtype=float), np.asarray(f, dtype=float)
+    W = np.bincount(code, weights=w, minlength=n_cells)
+    M = np.bincount(code, weights=w * m, minlength=n_cells)
+    F = np.bincount(code, weights=w * f, minlength=n_cells)
+    S = np.bincount(code, weights=w * w * m * f, minlength=n_cells)
+    pairs = W * W - np.bincount(code, weights=w * w, minlength=n_cells)
+    plug_in = np.divide(M * F, W * W, out=np.zeros(n_cells), where=W > 0)
+    return np.divide(M * F - S, pairs, out=plug_in, where=pairs > 0)
 
 
 def weighted_share(value: np.ndarray, weight: np.ndarray) -> float:
@@ -240,38 +244,92 @@ def weighted_share(value: np.ndarray, weight: np.ndarray) -> float:
     return float((weight[ok] * value[ok]).sum() / total) if total > 0 else float("nan")
 
 
+def _ratio(numerator: float, denominator: float) -> float:
+    return float(numerator / denominator) if denominator > 0 else float("nan")
+
+
 def holds(ev: Evidence, values: RunValues, thresholds: Thresholds, est: inference.Estimates | None = None,
-          ql_weight=None, aql_weight=None, kernel: str = "rejection") -> dict:
-    """``{(predicate, weighting): share}``: the share of each weighting's mass on worlds where the
-    predicate holds (a run predicate: the chance that one run in a world drawn from it does)."""
+          ql_weight=None, aql_weight=None) -> dict:
+    """``{(predicate, weighting): share}`` (the rejection kernel).
+
+    - A predicate of the world (0 or 1 per world) is weighed by each weighting's mass: the prior
+      (families equally, maps uniformly; over stage two's worlds for one of both algorithms), prior
+      x Q-learning's likelihood, prior x both likelihoods.
+    - A predicate of one run is the chance that one *more* run, in a world drawn from the
+      weighting, shows it. Under the prior that is the mass-weighted share of runs. Where the
+      weighting's likelihood is computed from the same runs as the predicate (Q-learning's runs
+      given Q-learning's numbers, the accelerated runs given both), the product of likelihood and
+      share, and the mass it is divided by, are :func:`pair_products` over different runs.
+    """
     est = est or inference.estimates(ev)
     per_ql, per_aql = world_predicates(ev, values, thresholds, ql_weight, aql_weight)
-    weights = world_weights(ev, est, kernel)
+    n_ql, n_aql = len(ev.ql_cells), len(ev.aql_cells)
+    ql_cell = ev.aql_cells["ql_cell"].to_numpy()
+    per_cell = np.bincount(ql_cell, minlength=n_ql)[ql_cell]
+    prior_ql = est.prior_ql
+    prior_aql = prior_ql[ql_cell] / per_cell  # a Q-learning world's mass, split over its accelerated readings
+    l_ql, l_aql = est.l_ql, est.aql["l_aql"]
+    mass = {  # per weighting, per side: the mass of each world
+        "prior": {"ql": prior_ql, "aql": prior_aql},
+        "given_ql": {"ql": prior_ql * l_ql, "aql": prior_aql * l_ql[ql_cell]},
+        "joint": {"ql": np.bincount(ql_cell, weights=prior_aql * l_ql[ql_cell] * l_aql, minlength=n_ql),
+                  "aql": prior_aql * l_ql[ql_cell] * l_aql},
+    }
     out = {}
     for name, p in PREDICATES.items():
-        value, side = (per_ql[name], "ql") if p.algorithms == "ql" else (per_aql[name], "aql")
+        side = "ql" if p.algorithms == "ql" else "aql"
+        value = per_ql[name] if side == "ql" else per_aql[name]
         for weighting in WEIGHTINGS:
-            out[(name, weighting)] = weighted_share(value, weights[weighting][side])
+            out[(name, weighting)] = weighted_share(value, mass[weighting][side])
+        if p.level != "run":
+            continue
+        # where the likelihood and the predicate read the same runs: pairs of different runs for
+        # both the numerator (likelihood, then predicate) and the mass (likelihood, then any run)
+        if side == "ql":  # given Q-learning's numbers, and given both: Q-learning's runs
+            code, match, weight = ev.ql_code, ev.ql_match, ql_weight
+            pairs = pair_products(code, match, values.ql_events[name], n_ql, weight)
+            total = pair_products(code, match, np.ones(len(code)), n_ql, weight)
+            out[(name, "given_ql")] = _ratio((prior_ql * pairs).sum(), (prior_ql * total).sum())
+            a = prior_aql * l_aql
+            out[(name, "joint")] = _ratio((a * pairs[ql_cell]).sum(), (a * total[ql_cell]).sum())
+        else:  # given both: the accelerated runs
+            code, match, weight = ev.aql_code, ev.aql_events["l_aql"], aql_weight
+            pairs = pair_products(code, match, values.aql_events[name], n_aql, weight)
+            total = pair_products(code, match, np.ones(len(code)), n_aql, weight)
+            b = prior_aql * l_ql[ql_cell]
+            out[(name, "joint")] = _ratio((b * pairs).sum(), (b * total).sum())
     return out
 
 
+def world_weights(ev: Evidence, est: inference.Estimates) -> dict:
+    """Each weighting's mass per Q-learning cell (``ql``) and per stage-two cell (``aql``), for
+    counting the worlds it covers."""
+    ql_cell = ev.aql_cells["ql_cell"].to_numpy()
+    per_cell = np.bincount(ql_cell, minlength=len(ev.ql_cells))[ql_cell]
+    prior_aql = est.prior_ql[ql_cell] / per_cell
+    joint = prior_aql * est.l_ql[ql_cell] * est.aql["l_aql"]
+    return {"prior": {"ql": est.prior_ql, "aql": prior_aql},
+            "given_ql": {"ql": est.prior_ql * est.l_ql, "aql": prior_aql * est.l_ql[ql_cell]},
+            "joint": {"ql": np.bincount(ql_cell, weights=joint, minlength=len(ev.ql_cells)), "aql": joint}}
+
+
 def holds_table(ev: Evidence, values: RunValues, thresholds: Thresholds, replicates: int = 200,
-                seed: int = 2008, kernel: str = "rejection") -> pd.DataFrame:
+                seed: int = 2008) -> pd.DataFrame:
     """One row per predicate: its share under each weighting with a 90% bootstrap interval
     (``p_holds_<weighting>``, ``_low``, ``_high``), which weightings condition on it, which worlds
     its prior covers, and how many worlds (and maps) each weighting puts mass on."""
     if not len(ev.aql_cells):
         raise InferenceError("the inference's stage two has no cell: nothing to weigh a claim of both algorithms over")
     keys = [(n, w) for n in PREDICATES for w in WEIGHTINGS]
-    point = holds(ev, values, thresholds, kernel=kernel)
+    point = holds(ev, values, thresholds)
     samples = []
     for map_weight, ql_weight, aql_weight in inference.resample_weights(ev, replicates, seed):
         est = inference.estimates(ev, map_weight, ql_weight, aql_weight)
-        h = holds(ev, values, thresholds, est, ql_weight, aql_weight, kernel)
+        h = holds(ev, values, thresholds, est, ql_weight, aql_weight)
         samples.append([h[k] for k in keys])
     low, high = inference.interval(np.asarray(samples, dtype=float))
     base = inference.estimates(ev)
-    weights = world_weights(ev, base, kernel)
+    weights = world_weights(ev, base)
     rows = []
     for name, p in PREDICATES.items():
         side = "ql" if p.algorithms == "ql" else "aql"
