@@ -197,6 +197,21 @@ def test_greedy_values_marks_the_cliff_the_shortest_path_and_the_greedy_move():
     assert by.loc["Left", "q_total"] == 1.0
 
 
+def test_greedy_values_follows_the_reading_of_10():
+    world = cliff_walking_world().world
+    q_normal, q_fail = np.zeros((48, 4)), np.zeros((48, 4))
+    q_normal[36, 0] = 2.0  # Up has the largest QN
+    q_fail[36, 0] = -5.0  # but a blame puts its QT below Left's
+    q_normal[36, 3] = 1.0
+    total = g.greedy_values(q_normal, q_fail, world, [36], g.CLIFF_WALKING_ACTIONS).set_index("action_name")
+    normal = g.greedy_values(q_normal, q_fail, world, [36], g.CLIFF_WALKING_ACTIONS, "normal").set_index("action_name")
+    assert total.loc["Left", "greedy"] and normal.loc["Up", "greedy"]  # argmax QT against argmax QN
+    with pytest.raises(ValueError, match="greedy_values must be 'total' or 'normal'"):
+        g.greedy_values(q_normal, q_fail, world, [36], g.CLIFF_WALKING_ACTIONS, "both")
+    assert g.short_reading("METHOD.md #4 and #10 alternatives (QN also updated)") == "#4, #10 alt."
+    assert g.short_reading("default readings") == "default readings"
+
+
 def test_action_names_follow_gymnasium():
     from gymnasium.envs.toy_text import cliffwalking, frozen_lake
 

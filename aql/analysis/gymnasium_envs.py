@@ -9,6 +9,7 @@ than any (:func:`aql.analysis.summaries.convergence_or_never`).
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -292,11 +293,15 @@ def distance_to_goal(world) -> np.ndarray:
     return distance
 
 
-def greedy_values(q_normal: np.ndarray, q_fail: np.ndarray, world, path, action_names) -> pd.DataFrame:
+def greedy_values(q_normal: np.ndarray, q_fail: np.ndarray, world, path, action_names,
+                  greedy_values: str = "total") -> pd.DataFrame:
     """For each distinct state of a greedy ``path`` (in order) and each valid action: QN, QF and
     QT = QN + QF, where the action leads (its first outcome), whether it is a failure, stays put
-    (leads back to its state without failing) or is on a shortest path (:func:`distance_to_goal` one less after it, or into the goal), and
-    which action the greedy run takes there (argmax QT, ties to the lowest number, METHOD.md #10)."""
+    (leads back to its state without failing) or is on a shortest path (:func:`distance_to_goal`
+    one less after it, or into the goal), and which action the greedy run takes there: argmax QT
+    (``greedy_values`` 'total') or QN ('normal'), ties to the lowest number (METHOD.md #10)."""
+    if greedy_values not in ("total", "normal"):
+        raise ValueError(f"greedy_values must be 'total' or 'normal', got {greedy_values!r}")
     from ..world.transitions import INTO_FAIL, INTO_GOAL
 
     distance = distance_to_goal(world)
@@ -304,7 +309,8 @@ def greedy_values(q_normal: np.ndarray, q_fail: np.ndarray, world, path, action_
     for s in dict.fromkeys(int(s) for s in path):
         valid = np.flatnonzero(world.valid[s])
         q_total = q_normal[s] + q_fail[s]
-        chosen = int(valid[np.argmax(q_total[valid])])
+        by = q_total if greedy_values == "total" else q_normal[s]
+        chosen = int(valid[np.argmax(by[valid])])
         for a in valid:
             s_next = int(world.next_state[s, a, 0])
             kind = world.kind[s, a, 0]
@@ -335,6 +341,12 @@ def _p(x) -> str:
 
 def _length(x) -> str:
     return "-" if np.isnan(x) else f"{x:.0f}"
+
+
+def short_reading(reading: str) -> str:
+    """A reading's METHOD.md questions, for a label: "METHOD.md #4 and #10 alternatives ..." -> "#4, #10 alt."."""
+    numbers = re.findall(r"#\d+", reading)
+    return (", ".join(numbers) + " alt.") if numbers else reading
 
 
 def _listing(items) -> str:
@@ -479,7 +491,7 @@ def verdict(comp: pd.DataFrame, summary: pd.DataFrame, spread: pd.DataFrame, exa
             at = f.add(f"{key}|final_at_optimum", int(row["final_at_optimum"]), "of them, at the optimum")
             runs_ = f.add(f"{key}|final_runs", int(row["final_runs"]), "runs with a final length")
             name = "Q-learning" if algorithm == "ql" else (
-                "accelerated" if reading == default_reading else "accelerated (#4 alt.)")
+                "accelerated" if reading == default_reading else f"accelerated ({short_reading(reading)})")
             if runs_ == 0:
                 bits.append(f"{name}: no run reaches the goal")
             elif stochastic_world:
@@ -528,7 +540,7 @@ def verdict(comp: pd.DataFrame, summary: pd.DataFrame, spread: pd.DataFrame, exa
             "it learned.")
 
     # Failures while learning, and the first goal.
-    fewer, fails, first = {}, [], []
+    fewer, fails, first = {}, {r: [] for r in readings}, {r: [] for r in readings}
     for reading in readings:
         count = 0
         for world in worlds:
@@ -543,9 +555,8 @@ def verdict(comp: pd.DataFrame, summary: pd.DataFrame, spread: pd.DataFrame, exa
             aql_g = f.add(f"{world}|{keys[reading]}|aql|first_goal_median", a["first_goal_median"],
                           f"{labels[world]}, {reading}: the accelerated algorithm's")
             count += int(aql_f < ql_f)
-            if reading != default_reading:
-                fails.append(f"{labels[world]} {aql_f:.0f} against {ql_f:.0f}")
-                first.append(f"{labels[world]} {_length(aql_g)} against {_length(ql_g)}")
+            fails[reading].append(f"{labels[world]} {aql_f:.0f} against {ql_f:.0f}")
+            first[reading].append(f"{labels[world]} {_length(aql_g)} against {_length(ql_g)}")
         fewer[reading] = f.add(f"{keys[reading]}|worlds_fewer_fails", count,
                                f"{reading}: worlds where the accelerated algorithm's median fail moves are "
                                "below Q-learning's")
@@ -561,8 +572,10 @@ def verdict(comp: pd.DataFrame, summary: pd.DataFrame, spread: pd.DataFrame, exa
         lines.append(
             f"**Failures while learning.** Under {alt[0]} the accelerated algorithm's median number of "
             f"moves into a fail state over the {episodes} episodes is below Q-learning's in "
-            f"{fewer[alt[0]]} of {n} worlds (" + "; ".join(fails) + "), and the median first training "
-            "episode to reach the goal is, accelerated against Q-learning: " + "; ".join(first) + ". Under "
+            f"{fewer[alt[0]]} of {n} worlds (" + "; ".join(fails[alt[0]]) + "), and the median first training "
+            "episode to reach the goal is, accelerated against Q-learning: " + "; ".join(first[alt[0]]) + ". "
+            + "".join(f"Under {r}: fewer in {fewer[r]} of {n} (" + "; ".join(fails[r]) + "). " for r in alt[1:])
+            + "Under "
             f"the default readings its median fail moves are below Q-learning's in {fewer[default_reading]} "
             f"of {n}, and on {worst['label']} its median is "
             f"{f[worst['map'] + '|default|aql|fail_moves_median']:.0f}."

@@ -24,6 +24,10 @@ VARIANT_STYLE = {
         "label": "accelerated, QN also updated on a fail move (METHOD.md #4 alt.)",
         "color": "#7d3c98", "linestyle": "-.",
     },
+    "aql_qnof_greedy_qn": {
+        "label": "accelerated, QN also updated on a fail move, greedy run over QN (METHOD.md #4, #10 alt.)",
+        "color": "#d35400", "linestyle": "--",
+    },
 }
 STYLES = {**ALGORITHM_STYLE, **VARIANT_STYLE}
 

@@ -2,8 +2,9 @@
 
 Each function takes what the notebook computed (no experiment runs here).
 Curves are keyed by (algorithm, reading); Q-learning is drawn solid and the
-accelerated algorithm dotted, as the paper draws them, and the accelerated
-algorithm under METHOD.md #4's alternative dash-dotted, as in Fig. 4's notebook.
+accelerated algorithm dotted, as the paper draws them, the accelerated
+algorithm under METHOD.md #4's alternative dash-dotted, as in Fig. 4's notebook,
+and under #4's with #10's (the greedy run over QN) dashed.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.ticker import FixedLocator, NullLocator
 
 from . import ALGORITHM_STYLE
+from ..analysis.gymnasium_envs import short_reading
 from .fig4 import VARIANT_STYLE
 
 DEFAULT_READING = "default readings"
@@ -25,9 +27,11 @@ CELL_COLORS = {"F": "#ffffff", "S": "#8fd18f", "G": "#f4d03f", "H": "#4a4a4a", "
 
 
 def curve_style(algorithm: str, reading: str) -> dict:
-    """Label, colour and line style of a curve: the paper's two, or the #4 alternative."""
+    """Label, colour and line style of a curve: the paper's two, the #4 alternative, or #4's with
+    #10's."""
     if algorithm == "aql" and reading != DEFAULT_READING:
-        return {**VARIANT_STYLE["aql_qnof"], "label": f"accelerated Q-learning, {reading}"}
+        variant = "aql_qnof_greedy_qn" if "#10" in reading else "aql_qnof"
+        return {**VARIANT_STYLE[variant], "label": f"accelerated Q-learning, {reading}"}
     return ALGORITHM_STYLE[algorithm]
 
 
@@ -223,7 +227,7 @@ def _first_episode(curve: pd.DataFrame, column: str, test) -> str:
 
 def _short_label(algorithm: str, reading: str) -> str:
     return ("Q-learning" if algorithm == "ql" else
-            "accelerated" if reading == DEFAULT_READING else "accelerated (#4 alt.)")
+            "accelerated" if reading == DEFAULT_READING else f"accelerated ({short_reading(reading)})")
 
 
 def learning_curves_alt(lengths: pd.DataFrame, success: pd.DataFrame, panels: list[dict]) -> str:
@@ -250,7 +254,7 @@ def learning_curves_alt(lengths: pd.DataFrame, success: pd.DataFrame, panels: li
         parts.append(f"{panel['title']}, {what}: " + ", ".join(bits))
     return ("Learning curves, one panel per world: the greedy length's median over seeds, or the "
             "success rate, with the band between the quartiles; Q-learning solid, the accelerated algorithm dotted, under METHOD.md #4's "
-            "alternative dash-dotted. " + "; ".join(parts) + ".")
+            "alternative dash-dotted, under #4's with #10's dashed. " + "; ".join(parts) + ".")
 
 
 def convergence_alt(converged: pd.DataFrame, panels: list[dict]) -> str:
@@ -267,7 +271,8 @@ def convergence_alt(converged: pd.DataFrame, panels: list[dict]) -> str:
                         + ("(fewer than half ever)" if half == "never" else f"(half by {half})"))
         parts.append(f"{panel['title']}: " + ", ".join(bits))
     return ("Share of runs converged by each episode, one panel per world; Q-learning solid, the "
-            "accelerated algorithm dotted, under METHOD.md #4's alternative dash-dotted. Converged at "
+            "accelerated algorithm dotted, under METHOD.md #4's alternative dash-dotted, under #4's with "
+            "#10's dashed. Converged at "
             "the end: " + "; ".join(parts) + ".")
 
 
@@ -282,7 +287,8 @@ def failures_alt(fails: pd.DataFrame, panels: list[dict]) -> str:
                 for a, r in curves_drawn(part)]
         parts.append(f"{panel['title']}: " + ", ".join(bits))
     return ("Moves into a fail state so far, per episode, median over seeds (log scale); Q-learning "
-            "solid, the accelerated algorithm dotted, under METHOD.md #4's alternative dash-dotted. "
+            "solid, the accelerated algorithm dotted, under METHOD.md #4's alternative dash-dotted, "
+            "under #4's with #10's dashed. "
             "By the last episode: " + "; ".join(parts) + ".")
 
 

@@ -7,8 +7,9 @@ description: >
   1/3, each perpendicular one with 1/3); and CliffWalking, whose cliff gives -100 and puts the
   agent back on the start without ending the episode (METHOD.md #3's alternative reading: the
   spec applies it to CliffWalking by itself, aql.runs.spec). The paper's 500 episodes and
-  hyperparameters, 100 seeds, METHOD.md's default readings and #4's alternative (QN also
-  updated on a fail move). In the slippery lake one greedy run succeeds or fails by chance, so
+  hyperparameters, 100 seeds, METHOD.md's default readings, #4's alternative (QN also
+  updated on a fail move), and #4's with #10's (the greedy run over QN): the accelerated reading
+  the inference's joint posterior favours (notebooks/inference.ipynb). In the slippery lake one greedy run succeeds or fails by chance, so
   20 follow each episode there (METHOD.md #20; that map's own options): their share reaching
   the goal has a standard error of at most 0.5 / sqrt(20) = 0.11 per episode and seed, 0.011 for
   the mean over 100 seeds. Run by notebooks/gymnasium_envs.ipynb into build/sweeps/.
@@ -32,6 +33,8 @@ episodes: 500
 readings:
   - {name: "default readings"}
   - {name: "METHOD.md #4 alternative (QN also updated on a fail move)", q_normal_on_fail: true}
+  - {name: "METHOD.md #4 and #10 alternatives (QN also updated on a fail move, greedy run over QN)",
+     q_normal_on_fail: true, greedy_values: normal}
 record_episodes: [greedy_steps, greedy_end, greedy_success, greedy_mean_steps, outcome,
                   train_steps, train_fails]
 batch_seeds: 25
