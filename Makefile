@@ -71,11 +71,16 @@ study-inference: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/inference_screen.yaml --out $(STORE)/inference_screen --table data/sweeps/inference_screen.parquet
 	$(PY) -m aql.analysis.inference effects data/sweeps/inference_stage_one.parquet data/sweeps/inference_screen.parquet data/sweeps/inference_screen_effects.csv
 
+## The nondeterministic world (notebooks/stochastic.ipynb): the main study on five maps, then the reading
+## the inference favours (#4 and #10) on those maps and in the paper's most probable world, the same slips.
 study-stochastic: $(STAMP)
 	$(PY) -m aql sweep data/sweeps/stochastic.yaml --out $(STORE)/stochastic --table data/sweeps/stochastic.parquet
 	$(PY) -m aql.analysis.stochastic curves $(STORE)/stochastic data/sweeps/stochastic_curves.parquet
 	$(PY) -m aql.analysis.stochastic measures $(STORE)/stochastic data/sweeps/stochastic_measures.parquet
 	$(PY) -m aql.analysis.stochastic examples $(STORE)/stochastic data/sweeps/stochastic_examples.parquet --map fig3_reconstruction
+	$(PY) -m aql sweep data/sweeps/stochastic_favoured.yaml --out $(STORE)/stochastic_favoured --table data/sweeps/stochastic_favoured.parquet
+	$(PY) -m aql.analysis.stochastic curves $(STORE)/stochastic_favoured data/sweeps/stochastic_favoured_curves.parquet
+	$(PY) -m aql.analysis.stochastic measures $(STORE)/stochastic_favoured data/sweeps/stochastic_favoured_measures.parquet
 
 ## The statistics notebook's worlds, 1,000 seeds each (data/sweeps/statistics.parquet): they follow the
 ## readings notebook's factorial and the inference's most consistent cells, so run this after those.

@@ -421,3 +421,35 @@ def test_target_sd_by_hand():
     assert spread[1, EAST] == pytest.approx(math.sqrt((weights * (targets - mean) ** 2).sum()))
     deterministic = build_world(aql.parse_map(CORRIDOR, "<corridor>"))
     assert st.target_sd(deterministic, st.optimal_q(deterministic))[0, EAST] == pytest.approx(0.0)
+
+
+def test_favoured_verdict_by_hand():
+    """Two maps, the paper's world 'p' and another 'q', the deterministic world and one with slips:
+    who is ahead is read from ``better`` cell by cell, the counts and the answer by hand."""
+    worlds = [(0.0, "uniform"), (0.1, "uniform")]
+    fav, dflt = "#4 and #10", "default readings"
+    rows = []
+    for reading, better in ((fav, {("p", 0.0): "aql", ("p", 0.1): "aql", ("q", 0.0): "ql", ("q", 0.1): "neither"}),
+                            (dflt, {("p", 0.0): "ql", ("p", 0.1): "ql", ("q", 0.0): "ql", ("q", 0.1): "ql"})):
+        for (map_name, slip), b in better.items():
+            rows.append({"reading": reading, "map": map_name, "slip": slip, "slip_model": "uniform",
+                         "difference": {"aql": 0.2, "ql": -0.2, "neither": 0.0}[b], "low": -0.1, "high": 0.3,
+                         "better": b})
+    acceleration = pd.DataFrame(rows)
+    convergence = pd.DataFrame([{"reading": fav, "map": "p", "slip": s, "slip_model": "uniform", "algorithm": a,
+                                 "convergence_median": m}
+                                for s, a, m in ((0.0, "ql", 300.0), (0.0, "aql", 90.0), (0.1, "ql", np.nan),
+                                                (0.1, "aql", 150.0))])
+    lines, facts = st.favoured_verdict(acceleration, convergence, ["p", "q"], worlds, fav, dflt, "p", 0.01)
+    assert facts["favoured|paper_world|noisy_aql"] == 1 and facts["favoured|favoured|noisy_ql"] == 0
+    text = "\n\n".join(lines)
+    assert "ahead on 1 of 2 maps (p)" in text  # the favoured reading at p = 0
+    assert "with slips it is ahead in 1 of the 2 cells and Q-learning in 0" in text
+    assert "0 of 2 at p = 0; with slips 0 and 2" in text  # the default reading
+    assert "it survives in every world with slips: ahead in 1 of its 1 worlds with slips, behind in 0" in text
+    assert "p = 0: +0.200 [-0.100, +0.300], accelerated ahead; median convergence Q-learning 300, accelerated 90" in text
+    assert "uniform p = 0.1: +0.200" in text and "Q-learning never, accelerated 150" in text
+    # no lead at p = 0: nothing to survive
+    lost = acceleration.assign(better=lambda t: np.where((t["map"] == "p") & (t["slip"] == 0.0), "ql", t["better"]))
+    lines, _ = st.favoured_verdict(lost, convergence, ["p", "q"], worlds, fav, dflt, "p", 0.01)
+    assert "there is no acceleration to survive" in lines[-1]

@@ -496,6 +496,84 @@ def _key(text: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in text.lower()).strip("_").replace("__", "_")
 
 
+def favoured_verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, maps, worlds,
+                     reading: str, default: str, paper_map: str, margin: float = 0.0):
+    """The verdict's part on the reading the inference favours (``reading``), from the study
+    ``data/sweeps/stochastic_favoured.yaml``: where the accelerated algorithm under it is ahead of
+    Q-learning on the same seeds (:func:`acceleration`'s ``better``), against the accelerated
+    algorithm under ``default``; and the same in the paper's most probable world, ``paper_map``
+    under ``reading``. Returns (paragraphs, :class:`aql.analysis.verdicts.Facts`)."""
+    from .verdicts import Facts
+
+    f = Facts()
+    noisy = [w for w in worlds if w[0] > 0.0]
+    n_cells = f.add("favoured|noisy_cells", len(maps) * len(noisy), "map-world cells with slips of that study")
+    counts = {}
+    for name in (reading, default):
+        k = "favoured" if name == reading else "default"
+        a = acceleration_table[acceleration_table["reading"] == name]
+        det, rest = a[a["slip"] == 0.0], a[a["slip"] > 0.0]
+        counts[k] = {
+            "p0_aql": f.add(f"favoured|{k}|p0_aql_maps", _names(det[det["better"] == "aql"]["map"].tolist()),
+                            f"{name}: maps where aql is ahead at p = 0"),
+            "p0_aql_n": f.add(f"favoured|{k}|p0_aql_count", int((det["better"] == "aql").sum()),
+                              f"{name}: how many"),
+            "aql": f.add(f"favoured|{k}|noisy_aql", int((rest["better"] == "aql").sum()),
+                         f"{name}: noisy cells where aql is ahead"),
+            "ql": f.add(f"favoured|{k}|noisy_ql", int((rest["better"] == "ql").sum()),
+                        f"{name}: noisy cells where ql is ahead"),
+        }
+    fav, dflt = counts["favoured"], counts["default"]
+    lines = [f"**Under the reading the inference favours** ({reading}; data/sweeps/stochastic_favoured.yaml, "
+             f"{len(maps)} maps): at p = 0 the accelerated algorithm is ahead on {fav['p0_aql_n']} of {len(maps)} "
+             f"maps ({fav['p0_aql']}); with slips it is ahead in {fav['aql']} of the {n_cells} cells and "
+             f"Q-learning in {fav['ql']}. Under the default readings, on the same maps and seeds: "
+             f"{dflt['p0_aql_n']} of {len(maps)} at p = 0; with slips {dflt['aql']} and {dflt['ql']}."]
+    here = acceleration_table[(acceleration_table["reading"] == reading) & (acceleration_table["map"] == paper_map)]
+    conv = convergence[(convergence["reading"] == reading) & (convergence["map"] == paper_map)]
+    if len(here):
+        bits = []
+        for p, model in worlds:
+            row = here[(here["slip"] == p) & (here["slip_model"] == model)]
+            if not len(row):
+                continue
+            row = row.iloc[0]
+            key = f"favoured|paper_world|{_key(_world_text(p, model))}"
+            d = f.add(f"{key}|difference", round(float(row["difference"]), 3),
+                      f"{paper_map}, {reading}, {_world_text(p, model)}: aql - ql mean success share")
+            low = f.add(f"{key}|low", round(float(row["low"]), 3), "its bootstrap interval, low")
+            high = f.add(f"{key}|high", round(float(row["high"]), 3), "high")
+            better = f.add(f"{key}|better", row["better"], "who is ahead ('neither': not surely, or by less than the margin)")
+            medians = {}
+            for alg in ("ql", "aql"):
+                m = conv[(conv["slip"] == p) & (conv["slip_model"] == model) & (conv["algorithm"] == alg)]
+                medians[alg] = f.add(f"{key}|{alg}_convergence_median",
+                                     float(m["convergence_median"].iloc[0]) if len(m) else float("nan"),
+                                     f"{alg}'s median convergence episode (#21; NaN: the median run never converges)")
+            med = ", ".join(f"{'Q-learning' if alg == 'ql' else 'accelerated'} "
+                            + ("never" if math.isnan(v) else f"{v:.0f}") for alg, v in medians.items())
+            who = {"aql": "accelerated ahead", "ql": "Q-learning ahead", "neither": "neither surely ahead"}[better]
+            bits.append(f"{_world_text(p, model)}: {d:+.3f} [{low:+.3f}, {high:+.3f}], {who}; median "
+                        f"convergence {med}")
+        rest = here[here["slip"] > 0.0]
+        kept = f.add("favoured|paper_world|noisy_aql", int((rest["better"] == "aql").sum()),
+                     f"{paper_map}, {reading}: noisy worlds where aql is ahead")
+        lost = f.add("favoured|paper_world|noisy_ql", int((rest["better"] == "ql").sum()),
+                     f"{paper_map}, {reading}: noisy worlds where ql is ahead")
+        ahead0 = bool((here[here["slip"] == 0.0]["better"] == "aql").any())
+        answer = f.add("favoured|paper_world|answer", (
+            "there is no acceleration to survive" if not ahead0 else
+            "it survives in every world with slips" if kept == len(rest) else
+            "it survives in most worlds with slips" if 2 * kept > len(rest) else
+            "it survives in fewer than half of the worlds with slips" if kept else "it does not survive"),
+            "does the acceleration survive noise in the paper's most probable world")
+        lines.append(f"**In the paper's most probable world** ({paper_map} under {reading}), {answer}: ahead in "
+                     f"{kept} of its {len(rest)} worlds with slips, behind in {lost}. Paired difference in mean "
+                     f"greedy success share (accelerated minus Q-learning, margin {margin:g}) and median "
+                     "convergence episodes (METHOD.md #21): " + "; ".join(bits) + ".")
+    return lines, f
+
+
 def verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, references: pd.DataFrame,
             oscillation: pd.DataFrame, maps, worlds, main_readings, alpha_readings, default: str,
             rollouts: int, late: int, episodes: int, margin: float = 0.0,
