@@ -1075,8 +1075,10 @@ def describe_reading(row) -> str:
 
 
 def verdict(support: pd.DataFrame, predictive: pd.DataFrame, marginals: pd.DataFrame, saved: pd.DataFrame,
-            design_check: pd.DataFrame, factors: list, headline: str, sets: dict):
-    """The inference notebook's verdict, from its tables (a Verdict: text and facts)."""
+            design_check: pd.DataFrame, factors: list, headline: str, sets: dict,
+            claims: pd.DataFrame | None = None):
+    """The inference notebook's verdict, from its tables (a Verdict: text and facts). ``claims``:
+    :func:`aql.analysis.worlds.holds_table` under ``headline``, for the paper's claims of speed."""
     from .verdicts import Facts, Verdict
 
     f = Facts()
@@ -1203,8 +1205,25 @@ def verdict(support: pd.DataFrame, predictive: pd.DataFrame, marginals: pd.DataF
                 worst = (pivot.iloc[:, 0] - pivot.iloc[:, 1]).abs()
                 lines[-1] = lines[-1][:-1] + (
                     f"; the joint mass of a level moves by at most "
-                    f"{f.add('check_joint_shift', f'{worst.max():.0%}', 'largest change of a joint mass between the two designs, the screen maps')} "
+                    f"{f.add('check_joint_shift', f'{100 * worst.max():.0f} percentage points', 'largest change of a joint mass between the two designs, the screen maps')} "
                     f"({worst.idxmax().removeprefix('joint mass of ')}).")
+    if claims is not None and len(claims):
+        c = claims.set_index("predicate")
+
+        def share(name, weighting):
+            r = c.loc[name]
+            return f.add(f"claims|{name}|{weighting}", _interval_text(
+                r[f"p_holds_{weighting}"], r[f"p_holds_{weighting}_low"], r[f"p_holds_{weighting}_high"], 0),
+                f"{r['what']}: its share, {weighting}")
+        lines.append(
+            f"**The paper's claim of speed, weighed over these worlds** (*{headline}*, "
+            "data/inference_claims.csv): given Q-learning's numbers, the accelerated algorithm's median "
+            f"convergence episode is earlier than Q-learning's in {share('aql_faster', 'given_ql')} of the "
+            f"worlds (prior {share('aql_faster', 'prior')}), and earlier by at least half the paper's margin "
+            f"of 206 episodes in {share('aql_faster_by_paper_margin', 'given_ql')} (prior "
+            f"{share('aql_faster_by_paper_margin', 'prior')}); given both algorithms' numbers "
+            f"{share('aql_faster', 'joint')} and {share('aql_faster_by_paper_margin', 'joint')}, as those "
+            "numbers themselves say. The claims ledger's verdicts follow these shares.")
     if len(saved):
         b = saved.iloc[0]
         lines.append(f"**The most consistent cell** (*{headline}*; joint rejection likelihood, then the smooth kernel): "
