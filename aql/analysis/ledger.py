@@ -37,6 +37,7 @@ The verdicts:
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 import re
@@ -388,9 +389,27 @@ class Entry(NamedTuple):
     numbers: str
     verdict: str
     note: str = ""
+    by_construction: bool = False
+    """True when the verdict holds by construction: the code or the map was made to satisfy the
+    claim (a setup fact the code fixes, a map drawn to meet it), so the agreement is no evidence;
+    the note says why."""
 
 
 EVALUATORS: dict[str, Callable[["Sources"], Entry]] = {}
+
+
+def construction(why: str):
+    """Mark an evaluator's verdict as holding by construction (:attr:`Entry.by_construction`), with
+    ``why`` added to its note: the code or the map was made to satisfy the claim, so agreement is
+    no evidence about the paper. Apply it under :func:`evaluates`."""
+    def mark(function):
+        @functools.wraps(function)
+        def marked(*args):
+            e = function(*args)
+            note = f"by construction: {why}" + (f"; {e.note}" if e.note else "")
+            return e._replace(by_construction=True, note=note)
+        return marked
+    return mark
 
 
 def evaluates(*ids: str):
@@ -1015,26 +1034,28 @@ def _reading_split(src: Sources, options: dict, algorithms, factor: str | None, 
                  "under both readings")
 
 
-@evaluates("aql-extends-ql")
-def _extends(src: Sources) -> Entry:
-    f = src.facts("claims_measured")
-    same, n = f["nofail|default|identical"], f["nofail|default|seeds"]
-    numbers = (f"on the reconstruction without its fail cells, both algorithms' records are identical in "
-               f"{share(same, n)} seeds (default readings)")
-    return Entry(numbers, AGREES if same == n else DIFFERS,
-                 "what the accelerated algorithm adds acts only through failures")
-
-
-@evaluates("aql-same-without-fails")
-def _same_without_fails(src: Sources) -> Entry:
+def _no_fail_judgement(src: Sources):
+    """One judgement for the claims that read the runs on the map without fail cells
+    (aql-extends-ql, aql-same-without-fails, aql-only-fail-envs): the worlds of #9 and whether the
+    records are identical seed by seed in each, the numbers, the verdict and the note they share."""
     f = src.facts("claims_measured")
     same, n = f["nofail|default|identical"], f["nofail|default|seeds"]
     same9, n9 = f["nofail|r9|identical"], f["nofail|r9|seeds"]
-    numbers = (f"no fail cells: records identical in {share(same, n)} seeds under the default readings; "
-               f"under #9's alternative ({R9}) in {share(same9, n9)} "
-               f"({num(f['nofail|r9|fail_episodes'])} accelerated episodes end as failures and are blamed)")
+    numbers = (f"on the reconstruction without its fail cells, both algorithms' records are identical in "
+               f"{share(same, n)} seeds under the default readings; under #9's alternative ({R9}) in "
+               f"{share(same9, n9)} ({num(f['nofail|r9|fail_episodes'])} accelerated episodes end as failures "
+               "and are blamed)")
     worlds = [("#9's default", same == n), ("#9's alternative", same9 == n9)]
-    return Entry(numbers, over(worlds), split_note(worlds))
+    verdict = over(worlds)
+    note = ("without fail states the accelerated algorithm adds nothing of its own only while no other failure "
+            "is counted; " + (split_note(worlds) or ("under both readings of #9" if verdict == AGREES
+                                                     else "under neither reading of #9")))
+    return numbers, verdict, note
+
+
+@evaluates("aql-extends-ql", "aql-same-without-fails", "aql-only-fail-envs")
+def _without_fails(src: Sources) -> Entry:
+    return Entry(*_no_fail_judgement(src))
 
 
 @evaluates("qn-conventional-abstract")
@@ -1330,6 +1351,7 @@ def _tables_carried_out(src: Sources):
 
 
 @evaluates("aql-separate-fail-value")
+@construction("the code was written from Table II")
 def _separate(src: Sources) -> Entry:
     found, n = _tables_carried_out(src)
     f = src.facts("table1_2_algorithms_verdict")
@@ -1340,6 +1362,7 @@ def _separate(src: Sources) -> Entry:
 
 
 @evaluates("action-uses-success-and-fail")
+@construction("the code was written from eqs. (2)-(3)")
 def _uses_both(src: Sources) -> Entry:
     found, n = _tables_carried_out(src)
     f = src.facts("table1_2_algorithms_verdict")
@@ -1351,6 +1374,7 @@ def _uses_both(src: Sources) -> Entry:
 
 
 @evaluates("aql-modifies-exploration-iii", "boltzmann-controls-qf", "aql-modifies-exploration-v")
+@construction("the code was written from eqs. (2)-(3)")
 def _modifies(src: Sources, claim: Claim) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     gap, keep = f["eq2_ratio_gap"], f["one_minus_pmax"]
@@ -1365,6 +1389,7 @@ def _modifies(src: Sources, claim: Claim) -> Entry:
 
 
 @evaluates("negative-reward-lowers-choice")
+@construction("the Boltzmann rule was coded as printed")
 def _negative_reward(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     hi, lo = f["ql_weight_tau_max"], f["ql_weight_tau_min"]
@@ -1375,6 +1400,7 @@ def _negative_reward(src: Sources) -> Entry:
 
 
 @evaluates("ql-fail-q-decreases")
+@construction("eq. (1) was coded as printed")
 def _fail_q_decreases(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     g = src.facts("fig5_q_values_verdict")
@@ -1387,6 +1413,7 @@ def _fail_q_decreases(src: Sources) -> Entry:
 
 
 @evaluates("ql-model-free")
+@construction("eq. (1) was coded from the paper's formula, which reads no model")
 def _model_free(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     arguments = str(f["eq1|arguments"])
@@ -1419,6 +1446,7 @@ def _memory_2c(src: Sources, claim: Claim) -> Entry:
 
 
 @evaluates("trace-length-max-2c")
+@construction("eq. (4) was coded as printed")
 def _max_2c(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     c, l = f["c"], f["max_l"]
@@ -1465,6 +1493,7 @@ def _blame_range(src: Sources) -> Entry:
 
 
 @evaluates("pmax-on-move-into-fail")
+@construction("eq. (5) was coded as printed")
 def _pmax_last(src: Sources) -> Entry:
     t, f = _eq5(src)
     last = t[t["offset"] == 0]
@@ -1477,6 +1506,7 @@ def _pmax_last(src: Sources) -> Entry:
 
 
 @evaluates("pmax-below-one")
+@construction("aql.Config's p_max was set to the paper's 0.9")
 def _pmax_below(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     p = f["p_max"]
@@ -1486,6 +1516,7 @@ def _pmax_below(src: Sources) -> Entry:
 
 
 @evaluates("qf-always-negative")
+@construction("eqs. (2) and (5) were coded as printed")
 def _qf_negative(src: Sources) -> Entry:
     t, f = _eq5(src)
     lo, hi = float(t["p_fail"].min()), float(t["p_fail"].max())
@@ -1948,11 +1979,13 @@ def _config_claim(src: Sources, claim_id: str, names: list[str]) -> Entry:
 
 
 @evaluates("params-c-pmin-pmax")
+@construction("aql.Config's defaults were set to the paper's values")
 def _params(src: Sources) -> Entry:
     return _config_claim(src, "params-c-pmin-pmax", ["c", "p_min", "p_max"])
 
 
 @evaluates("alpha-gamma-0-9")
+@construction("aql.Config's defaults were set to the paper's values")
 def _alpha_gamma(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("alpha-gamma-0-9")[-1]
@@ -1962,6 +1995,7 @@ def _alpha_gamma(src: Sources) -> Entry:
 
 
 @evaluates("tau-max-200")
+@construction("aql.Config's defaults were set to the paper's values")
 def _tau_max(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("tau-max-200")[1]
@@ -1972,6 +2006,7 @@ def _tau_max(src: Sources) -> Entry:
 
 
 @evaluates("tau-min-1")
+@construction("aql.Config's defaults were set to the paper's values")
 def _tau_min(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("tau-min-1")[-1]
@@ -1981,6 +2016,7 @@ def _tau_min(src: Sources) -> Entry:
 
 
 @evaluates("greedy-cap-1000")
+@construction("aql.Config's default was set to the paper's value")
 def _cap(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("greedy-cap-1000")[-1]
@@ -1990,6 +2026,7 @@ def _cap(src: Sources) -> Entry:
 
 
 @evaluates("four-actions")
+@construction("the grid world was coded with the paper's four moves")
 def _four_actions(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     n4, interior = f["world|cells_with_4_actions"], f["world|interior_cells"]
@@ -2000,6 +2037,7 @@ def _four_actions(src: Sources) -> Entry:
 
 
 @evaluates("edge-states-2-or-3-actions")
+@construction("the grid world was coded so that no move leaves the grid")
 def _edges(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     ok = str(f["world|corner_actions"]) == "2" and str(f["world|edge_actions"]) == "3"
@@ -2009,6 +2047,7 @@ def _edges(src: Sources) -> Entry:
 
 
 @evaluates("deterministic-world")
+@construction("the paper's world is the code's slip = 0")
 def _deterministic(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     ok = f["world|max_outcomes"] == 1 and not f["world|stochastic"]
@@ -2017,6 +2056,7 @@ def _deterministic(src: Sources) -> Entry:
 
 
 @evaluates("four-goals-reward-100")
+@construction("the map was drawn with four goals and the rewards coded as the paper's")
 def _goals(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     m = src.facts("fig3_map_verdict")
@@ -2028,6 +2068,7 @@ def _goals(src: Sources) -> Entry:
 
 
 @evaluates("fail-reward-minus-100")
+@construction("the rewards were coded as the paper's")
 def _fail_reward(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("fail-reward-minus-100")[-1]
@@ -2043,6 +2084,7 @@ def _map_fact(src: Sources, *names):
 
 
 @evaluates("map-s-f-g")
+@construction("the reconstruction was drawn with S, F and G cells (#1)")
 def _sfg(src: Sources) -> Entry:
     m, ok = _map_fact(src, "start_states_holds", "goal_states_holds", "fail_states_holds")
     return Entry(f"start states {m['start_states_this_map']}, goal states {m['goal_states_this_map']}, fail states "
@@ -2051,6 +2093,7 @@ def _sfg(src: Sources) -> Entry:
 
 
 @evaluates("fig3-caption-20x20")
+@construction("the reconstruction was drawn 20 x 20 with fail cells (#1)")
 def _caption3(src: Sources) -> Entry:
     m, ok = _map_fact(src, "size_holds", "fail_states_holds")
     return Entry(f"size {m['size_this_map']}, {num(m['fail_cells'])} fail cells", AGREES if ok else DIFFERS,
@@ -2058,6 +2101,7 @@ def _caption3(src: Sources) -> Entry:
 
 
 @evaluates("setup-20x20-boltzmann-baseline")
+@construction("the map was drawn 20 x 20 and Q-learning coded with Boltzmann exploration")
 def _setup_baseline(src: Sources) -> Entry:
     m, ok = _map_fact(src, "size_holds")
     t = src.facts("table1_2_algorithms_verdict")
@@ -2068,10 +2112,11 @@ def _setup_baseline(src: Sources) -> Entry:
 
 
 @evaluates("fig5-panels-near-goals-arbitrary")
+@construction("the reconstruction was drawn to put 394 next to a goal and keep 191 and 67 ordinary cells (#1)")
 def _panels5(src: Sources) -> Entry:
     m, ok = _map_fact(src, "state_394_holds", "state_191_holds", "state_67_holds")
     return Entry(f"state 394: {m['state_394_this_map']}; 191: {m['state_191_this_map']}; 67: {m['state_67_this_map']}",
-                 AGREES if ok else DIFFERS, "true of our reconstruction, which was drawn to meet it (#1)")
+                 AGREES if ok else DIFFERS, "so it says nothing of the lost Fig. 3")
 
 
 @evaluates("map-index-labels")
@@ -2084,6 +2129,7 @@ def _labels(src: Sources) -> Entry:
 
 
 @evaluates("fig4-axes-and-lines", "fig5-line-styles")
+@construction("our figures were drawn with the paper's line styles")
 def _styles(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     ok = f["style|ql"] == "solid" and f["style|aql"] == "dotted"
@@ -2119,6 +2165,7 @@ def _pattern(src: Sources) -> Entry:
 
 
 @evaluates("pmax-almost-surely-fails")
+@construction("eq. (5) was coded as printed and the paper's world is deterministic")
 def _pmax_fails(src: Sources) -> Entry:
     t, f = _eq5(src)
     last = t[t["offset"] == 0]
@@ -2143,15 +2190,6 @@ def _numerous(src: Sources) -> Entry:
                  f"over {num(f['seeds'])} seeds, after {num(g[f'{RECONSTRUCTION}|ql|train_steps_median'])} training steps "
                  "per run in all (median)", AGREES if median >= rule("numerous") else DIFFERS,
                  f"'numerous': at least {num(rule('numerous'))} episodes")
-
-
-@evaluates("aql-only-fail-envs")
-def _only_fail_envs(src: Sources) -> Entry:
-    f = src.facts("claims_measured")
-    same, n = f["nofail|default|identical"], f["nofail|default|seeds"]
-    return Entry(f"without fail cells the accelerated algorithm's records are Q-learning's in {share(same, n)} seeds",
-                 AGREES if same == n else DIFFERS, "where there is no fail state it does nothing; it is not harmful, "
-                 "only idle")
 
 
 @evaluates("high-alpha-oscillates-nondeterministic")
