@@ -63,6 +63,8 @@ RULES = {
                               "our median counts as matching it (the inference's tolerance)"),
     "final_tolerance": (0, "actions either side of the paper's final path length (exact, as the inference)"),
     "reward_tolerance": (2.5, "either side of the paper's 'total received reward' (the inference's tolerance)"),
+    "reward_precision": (0.05, "half a unit of the last digit the paper prints for its 'total received reward' "
+                         "(975.7, 971.3): a reading reproduces it if one of our runs gives it to this precision"),
     "early_episodes": (20, "'the early stage of episode': the first this many episodes (the inference's)"),
     "always": (0.99, "share of Q-learning's early training episodes that must end in a fail state for "
                "'always fell into one of fail states'"),
@@ -647,7 +649,9 @@ def study_facts(table: pd.DataFrame, c: int, facts=None):
                       f"{what}: share of fail episodes with l = 2c")
                 f.add(f"{key}|m_median", float(np.median(m)) if len(m) else float("nan"),
                       f"{what}: m (pairs in a fail episode), median over fail episodes")
+            reward_facts(f, rows, key, what, VARIANTS[variant][0])
             if variant == "ql":
+                never_visited_facts(f, rows, key, what, early)
                 never_all = np.ones(len(rows), dtype=bool)
                 for column in [c_ for c_ in rows.columns if c_.startswith("updates_")]:
                     _, s, a = column.split("_")
@@ -657,6 +661,73 @@ def study_facts(table: pd.DataFrame, c: int, facts=None):
                           f"{what}: seeds that never update Q({s},{a})")
                 f.add(f"{key}|never_updated_all", int(never_all.sum()),
                       f"{what}: seeds that never update any of the paper's four pairs")
+    return f
+
+
+# The readings of the paper's undefined "total received reward" a reader would try (#13 and the
+# others): name -> what it is. The path readings are taken at the paper's final length.
+REWARD_READINGS = {
+    "qn_path": "the sum of QN along the final greedy path (#13's reading)",
+    "qt_path": "the sum of QT = QN + QF along the final greedy path",
+    "return_from_start": "the discounted return of the final greedy run from S, 100 gamma^(n-1)",
+    "last_episode": "the reward received in the last training episode",
+    "training_total": "the reward received over all training episodes",
+    "training_discounted": "the discounted return of every training episode, summed",
+}
+
+
+def reward_readings(rows: pd.DataFrame) -> dict[str, np.ndarray]:
+    """Per run (rows of the main study, with episode records): each :data:`REWARD_READINGS`; the
+    path readings are NaN for a run whose final greedy run reaches no goal."""
+    goal = (rows["final_greedy_end"] == "goal").to_numpy()
+    n = rows["final_greedy_steps"].to_numpy(dtype=float)
+    gamma = rows["gamma"].to_numpy(dtype=float)
+    outcome = _matrix(rows["episode_outcome"])
+    steps = _matrix(rows["episode_train_steps"]).astype(float)
+    # the reward of an episode: +100 into a goal, -100 into a fail state (it ends the episode, #3's
+    # default), 0 if truncated; received at its last step
+    reward = np.where(outcome == GOAL_CODE, 100.0, np.where(outcome == FAIL_CODE, -100.0, 0.0))
+    return {
+        "qn_path": np.where(goal, rows["final_sum_q_normal"].to_numpy(dtype=float), np.nan),
+        "qt_path": np.where(goal, rows["final_sum_q_total"].to_numpy(dtype=float), np.nan),
+        "return_from_start": np.where(goal, 100.0 * gamma ** (n - 1), np.nan),
+        "last_episode": reward[:, -1],
+        "training_total": reward.sum(axis=1),
+        "training_discounted": (reward * gamma[:, None] ** (steps - 1)).sum(axis=1),
+    }
+
+
+def reward_facts(f, rows: pd.DataFrame, key: str, what: str, algorithm: str):
+    """For each reading of the "total received reward" (:data:`REWARD_READINGS`): the value of the
+    runs nearest the paper's number for ``algorithm``, its distance, and the range over runs (the
+    path readings over the runs whose final path has the paper's length)."""
+    from .convergence import PAPER
+
+    target, length = PAPER[algorithm]["total_reward"], PAPER[algorithm]["final_greedy_steps"]
+    at_length = (rows["final_greedy_end"] == "goal").to_numpy() & (rows["final_greedy_steps"] == length).to_numpy()
+    f.add(f"{key}|reward|runs_at_length", int(at_length.sum()),
+          f"{what}: runs whose final greedy path has the paper's {length} actions")
+    for name, values in reward_readings(rows).items():
+        path = name in ("qn_path", "qt_path", "return_from_start")
+        v = values[at_length] if path else values
+        v = v[~np.isnan(v)]
+        label = f"{what}: {REWARD_READINGS[name]}" + (f" (runs at {length} actions)" if path else "")
+        nearest = float(v[np.argmin(np.abs(v - target))]) if len(v) else float("nan")
+        f.add(f"{key}|reward|{name}|nearest", nearest, f"{label}: the run's value nearest the paper's {target:g}")
+        f.add(f"{key}|reward|{name}|min", float(v.min()) if len(v) else float("nan"), f"{label}: smallest")
+        f.add(f"{key}|reward|{name}|max", float(v.max()) if len(v) else float("nan"), f"{label}: largest")
+    return f
+
+
+def never_visited_facts(f, rows: pd.DataFrame, key: str, what: str, early: int):
+    """Q-learning's runs in which none of the paper's four pairs is updated by eq. (1) in the first
+    ``early`` episodes (the inference's 'early' reading; the literal one, never in the whole run, is
+    ``never_updated_all``)."""
+    columns = [c_ for c_ in rows.columns if c_.startswith("first_update_")]
+    first = rows[columns].to_numpy(dtype=float)
+    none_early = np.all(np.isnan(first) | (first > early), axis=1)
+    f.add(f"{key}|never_updated_early_all", int(none_early.sum()),
+          f"{what}: runs that update none of the paper's four pairs in episodes 1-{early}")
     return f
 
 
@@ -1950,20 +2021,50 @@ def _reward(src: Sources, claim: Claim) -> Entry:
     algorithm = "ql" if claim.id.startswith("ql") else "aql"
     key = "ql" if algorithm == "ql" else "aql_qnof"
     f = src.facts("fig4_learning_curve_verdict")
+    g = src.facts("claims_measured")
     paper, length = f[f"reward_{key}_paper"], f[f"reward_{key}_length"]
     ceiling, best = f[f"reward_{key}_formula"], f[f"reward_{key}_qn_max"]
-    median = f[f"reward_{key}_qn_median"]
-    numbers = (f"#13's reading, the sum of QN along the final path: at the paper's {num(length)} actions at most "
-               f"{num(ceiling, 5)} (100 (1 - 0.9^n) / 0.1); our seeds at that length ({num(f[f'reward_{key}_seeds'])}"
-               + (", QN also updated on fail moves" if key == "aql_qnof" else "") + f"): median {num(median, 5)}, "
-               f"largest {num(best, 5)}; the paper's {num(paper)} fits n = {num(f[f'reward_{key}_n_fit'], 4)} actions")
+    precision = rule("reward_precision")
+    variants = ["ql"] if algorithm == "ql" else ["aql", "aql_qnof"]
+    cells = [(m, v) for m in _study_maps(g) for v in variants]
+    worlds, parts, closest_by = [], [], {}
+    for name, what in REWARD_READINGS.items():
+        nearest = [g[f"{m}|{v}|reward|{name}|nearest"] for m, v in cells]
+        nearest = [x for x in nearest if not is_nan(x)]
+        closest = min(nearest, key=lambda x: abs(x - paper)) if nearest else float("nan")
+        lo = min((g[f"{m}|{v}|reward|{name}|min"] for m, v in cells
+                  if not is_nan(g[f"{m}|{v}|reward|{name}|min"])), default=float("nan"))
+        hi = max((g[f"{m}|{v}|reward|{name}|max"] for m, v in cells
+                  if not is_nan(g[f"{m}|{v}|reward|{name}|max"])), default=float("nan"))
+        worlds.append((name, not is_nan(closest) and abs(closest - paper) <= precision))
+        closest_by[name] = closest
+        parts.append(f"{what}: {num(lo)} to {num(hi)}" + ("" if is_nan(closest) else
+                                                            f", nearest {num(closest, 5)}"))
+    at_length = sum(g[f"{m}|{v}|reward|runs_at_length"] for m, v in cells)
+    numbers = (f"the paper's {num(paper)}, read six ways over the study's runs ({num(g['study_seeds'])} seeds on each "
+               f"of {listing(_study_maps(g))}; "
+               + ("Q-learning" if algorithm == "ql" else "the accelerated algorithm, default readings and #4")
+               + f"; the path readings over the {num(at_length)} runs whose final path has the paper's "
+               f"{num(length)} actions): " + "; ".join(parts)
+               + f". On the reconstruction over {num(f['seeds'])} seeds (Fig. 4), #13's sum of QN at {num(length)} "
+               f"actions is at most {num(ceiling, 5)} = 100 (1 - 0.9^n) / 0.1 (largest {num(best, 5)}); the paper's "
+               f"number fits n = {num(f[f'reward_{key}_n_fit'], 4)} actions")
     if algorithm == "aql":
-        numbers += f"; under the default readings no accelerated run reaches a goal ({share(f['aql_reach'], f['seeds'])})"
-    exceeds = paper > best + rule("exact_gap")
-    return Entry(numbers, DIFFERS if exceeds else AGREES,
-                 (f"the paper's number lies {num(paper - best, 2)} above every sum a {num(length)}-action path gives "
-                  f"here (within the inference's {num(rule('reward_tolerance'))}, but not reproduced); the text does not "
-                  "define the quantity") if exceeds else "")
+        numbers += f"; under the default readings no accelerated run reaches a goal there ({share(f['aql_reach'], f['seeds'])})"
+    fits = [n for n, h in worlds if h]
+    note = (f"a reading reproduces the number if a run gives it to within {num(precision)} (the paper prints one "
+            "decimal); the text does not define the quantity; ")
+    if fits:
+        note += f"it does under {listing(REWARD_READINGS[n] for n in fits)}"
+    else:
+        name, value = min(closest_by.items(), key=lambda kv: abs(kv[1] - paper) if not is_nan(kv[1]) else math.inf)
+        note += (f"no reading does: the nearest is {REWARD_READINGS[name]}, {num(value, 5)}, "
+                 f"{num(abs(value - paper), 2)} from it (within the inference's {num(rule('reward_tolerance'))}"
+                 if abs(value - paper) <= rule("reward_tolerance") else
+                 f"no reading does: the nearest is {REWARD_READINGS[name]}, {num(value, 5)}, "
+                 f"{num(abs(value - paper), 2)} from it (outside the inference's {num(rule('reward_tolerance'))}")
+        note += f"); along a {num(length)}-action path QN sums to at most {num(ceiling, 5)}, and QT = QN + QF no more"
+    return Entry(numbers, over(worlds), note)
 
 
 # --- the setup ----------------------------------------------------------------------------------------
