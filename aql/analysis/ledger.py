@@ -66,6 +66,8 @@ RULES = {
     "reward_precision": (0.05, "half a unit of the last digit the paper prints for its 'total received reward' "
                          "(975.7, 971.3): a reading reproduces it if one of our runs gives it to this precision"),
     "early_episodes": (20, "'the early stage of episode': the first this many episodes (the inference's)"),
+    "one_run_share": (0.1, "share of a map's runs that must show a remark the paper makes of its one run for the "
+                      "map to show it (a run like the paper's is no rare accident there)"),
     "always": (0.99, "share of Q-learning's early training episodes that must end in a fail state for "
                "'always fell into one of fail states'"),
     "exploitation": (0.5, "mean Boltzmann probability of the greedy action at tau = tau_min along the final "
@@ -1869,26 +1871,31 @@ def _qt_500(src: Sources) -> Entry:
 
 @evaluates("ql-never-visited-pairs")
 def _never_visited(src: Sources) -> Entry:
-    g = src.facts("fig5_q_values_verdict")
-    m = src.facts("fig3_map_verdict")
+    """A remark about the paper's one run, so judged run by run: on each map, the share of Q-learning's
+    runs that show it, under the inference's 'early' reading (none of the four pairs updated in the
+    first E episodes: the next sentence places the remark in the early stage, and Fig. 5 plots these
+    values converging) and under the literal one (never in the whole run)."""
     f = src.facts("claims_measured")
     maps = src.table("map_ensemble_maps")
-    pairs = ["Q(394,1)", "Q(394,2)", "Q(191,4)", "Q(67,1)"]
-    rec = ", ".join(f"{p} {num(g[f'ql_never_updated_{p}'])}" for p in pairs)
-    worlds = [("the reconstruction", all(g[f"ql_never_updated_{p}"] * 2 > g["seeds"] for p in pairs))]
-    generated = []
-    for map_name in _study_maps(f)[1:]:
-        never = f[f"{map_name}|ql|never_updated_all"]
+    early, floor = rule("early_episodes"), rule("one_run_share")
+    worlds, parts = [], []
+    for map_name in _study_maps(f):
         runs = f[f"{map_name}|ql|runs"]
-        worlds.append((map_name, never * 2 > runs))
-        generated.append(f"{map_name} {share(never, runs)}")
+        e, lit = f[f"{map_name}|ql|never_updated_early_all"], f[f"{map_name}|ql|never_updated_all"]
+        worlds.append(((map_name, "early"), e / runs >= floor))
+        worlds.append(((map_name, "literal"), lit / runs >= floor))
+        parts.append(f"{map_name} {share(e, runs)} early, {share(lit, runs)} literal")
     avoid = maps["avoids_paper_pairs_within_35"].astype(str).str.lower().eq("true")
-    numbers = (f"reconstruction ({num(g['seeds'])} seeds): Q-learning seeds that never update {rec} (no fail-free path "
-               f"into a goal avoids Q(394,1): the map's walls decide it); seeds that update none of the four on the "
-               f"generated maps of this notebook: {', '.join(generated)}; {share(int(avoid.sum()), len(maps))} generated "
-               "maps have a fail-free path of at most 35 actions that avoids all four")
-    return Entry(numbers, over(worlds), "'never visited': in most seeds; " + (split_note(worlds) or
-                 ("on every map" if all(h for _, h in worlds) else "on no map tried")))
+    numbers = (f"Q-learning runs that update none of Q(394,1), Q(394,2), Q(191,4), Q(67,1) by eq. (1), in episodes "
+               f"1-{early} ('early', the inference's reading) and in all {num(f['study_episodes'])} ('literal'): "
+               + "; ".join(parts) + f". {share(int(avoid.sum()), len(maps))} generated maps have a fail-free path of "
+               "at most 35 actions that avoids all four (a final path of 35 actions that never updates them needs one)")
+    early_ok = [m for (m, r), h in worlds if r == "early" and h]
+    literal_ok = [m for (m, r), h in worlds if r == "literal" and h]
+    n = len(_study_maps(f))
+    note = (f"a remark about one run: a map shows it if at least {pct(floor)} of its runs do; under the early reading "
+            f"on {len(early_ok)} of {n} maps, under the literal reading on {len(literal_ok)} of {n}")
+    return Entry(numbers, over(worlds), note)
 
 
 # --- the paper's single-run numbers ---------------------------------------------------------------
