@@ -1798,33 +1798,74 @@ def _visits(src: Sources) -> Entry:
     return Entry(numbers, AGREES if all(h for _, h in worlds) else DIFFERS, note)
 
 
+NEVER = math.inf  # a median convergence episode beyond the last episode: later than any
+
+
+def _all_seed_median(seeds: int, converged: int, converged_median) -> tuple[float, float]:
+    """Bounds on the median settle episode over *every* seed, a seed that never settles counting as
+    later than any (:mod:`aql.analysis.summaries`), from the count that settle and their median:
+    exact when all settle (the converged median) or at most half do (never); otherwise at least the
+    converged median and at most never."""
+    if converged == seeds and not is_nan(converged_median):
+        return float(converged_median), float(converged_median)
+    if 2 * converged <= seeds or is_nan(converged_median):
+        return NEVER, NEVER
+    return float(converged_median), NEVER
+
+
 def _pair_comparison(src: Sources):
-    f = src.facts("fig5_q_values_verdict")
-    pairs = [k[len("ql_converged_from_"):] for k in f.keys() if k.startswith("ql_converged_from_")]
+    """Per tracked pair, Q-learning's and each accelerated variant's all-seed median settle episode
+    (bounds, :func:`_all_seed_median`) from data/fig5_q_values_never_updated.csv; per variant
+    (earlier, compared, undecided): the pairs where it settles earlier, the pairs where at least one
+    of the two settles in most seeds, and those whose bounds overlap."""
+    t = src.table("fig5_q_values_never_updated")
+    bounds = {(r.variant, r.pair): _all_seed_median(r.seeds, r.seeds_converged, r.converged_from_median_episode)
+              for r in t.itertuples()}
+    pairs = list(dict.fromkeys(t.loc[t["variant"] == "ql", "pair"]))
     counts = {}
-    for variant, prefix in (("aql", "aql"), ("aql_qnof", "aql_qnof")):
-        earlier, compared = 0, 0
+    for variant in ("aql", "aql_qnof"):
+        earlier = compared = undecided = 0
         for p in pairs:
-            q = f.get(f"ql_converged_from_{p}")
-            a = f.get(f"{prefix}_converged_from_{p}")
-            if is_nan(q) and is_nan(a):
-                continue
+            q, a = bounds[("ql", p)], bounds[(variant, p)]
+            if q[0] == NEVER and a[0] == NEVER:
+                continue  # neither settles in most seeds
             compared += 1
-            earlier += _faster(a, q)
-        counts[variant] = (earlier, compared)
-    return f, pairs, counts
+            if a[1] < q[0]:
+                earlier += 1
+            elif not a[0] >= q[1]:
+                undecided += 1
+        counts[variant] = (earlier, compared, undecided)
+    return bounds, pairs, counts
+
+
+def _bound_text(b) -> str:
+    lo, hi = b
+    return "never" if lo == NEVER else (f"{lo:.0f}" if lo == hi else f"{lo:.0f} or later")
 
 
 @evaluates("aql-q-convergence-improved", "aql-q-converges-fewer-episodes")
 def _q_earlier(src: Sources) -> Entry:
-    f, pairs, counts = _pair_comparison(src)
-    numbers = (f"tracked pairs whose QN converges (to within {num(f['tolerance_percent'])}% of the optimal value, "
-               f"median episode from which it stays there) earlier for the accelerated algorithm than for Q-learning: "
-               f"{share(*counts['aql'])} under the default readings, {share(*counts['aql_qnof'])} with QN updated on "
-               f"fail moves (#4); e.g. Q(394,1): Q-learning {episode(f['ql_converged_from_Q(394,1)'])}, accelerated "
-               f"{episode(f.get('aql_converged_from_Q(394,1)'))} / {episode(f.get('aql_qnof_converged_from_Q(394,1)'))}")
-    worlds = [(VARIANTS[v][1], e * 2 > n) for v, (e, n) in counts.items()]
-    return Entry(numbers, over(worlds), "'fewer episodes': earlier on most tracked pairs; " + (split_note(worlds) or ""))
+    bounds, pairs, counts = _pair_comparison(src)
+    g = src.facts("fig5_q_values_verdict")
+    neither = [p for p in pairs if bounds[("ql", p)][0] == NEVER and bounds[("aql", p)][0] == NEVER
+               and bounds[("aql_qnof", p)][0] == NEVER]
+    numbers = (f"median episode from which each tracked pair's QN stays within {num(g['tolerance_percent'])}% of its "
+               f"optimal value, over all {num(g['seeds'])} seeds, a seed that never settles counting as later than "
+               "any (Q-learning / accelerated, default readings / #4): "
+               + "; ".join(f"{p} {_bound_text(bounds[('ql', p)])} / {_bound_text(bounds[('aql', p)])} / "
+                           f"{_bound_text(bounds[('aql_qnof', p)])}" for p in pairs)
+               + f". Earlier for the accelerated algorithm on {share(*counts['aql'][:2])} of the pairs that settle in "
+               f"most seeds under either algorithm (default readings), {share(*counts['aql_qnof'][:2])} with QN updated "
+               "on fail moves (#4)")
+    worlds = [(VARIANTS[v][1], e * 2 > n) for v, (e, n, _) in counts.items()]
+    note = ("'fewer episodes': earlier on most tracked pairs that settle in most seeds; "
+            + (split_note(worlds) or ("under both readings" if all(h for _, h in worlds) else "under neither reading")))
+    if neither:
+        note += f"; {listing(neither)} settle in at most half the seeds under every variant, so they are not compared"
+    undecided = {VARIANTS[v][1]: u for v, (_, _, u) in counts.items() if u}
+    if undecided:
+        note += "; undecided from the medians alone: " + ", ".join(f"{k} {v}" for k, v in undecided.items())
+    return Entry(numbers, over(worlds), note)
 
 
 @evaluates("fig5-caption-convergence")
