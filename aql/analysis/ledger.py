@@ -2344,16 +2344,26 @@ def _numerous(src: Sources) -> Entry:
 @evaluates("high-alpha-oscillates-nondeterministic")
 def _alpha(src: Sources) -> Entry:
     f = src.facts("stochastic_verdict")
-    holds = f["remark_holds_for_q"]
-    numbers = (f"the nondeterministic study (alpha {f['alphas']}, the last {num(f['late'])} episodes): "
-               f"“{f.meaning('remark_holds_for_q')}”: {holds}; Q-learning's QN(394,1) is in use in "
-               f"{num(f['ql_q_cells'])} of {num(f['noisy_cells'])} slipping cells")
-    if "ql_policy_variance_rises" in f and "ql_policy_cells" in f:
-        numbers += (f"; the variance of its greedy policy's success rises with alpha in "
-                    f"{share(f['ql_policy_variance_rises'], f['ql_policy_cells'])} cells where the policy succeeds")
-    return Entry(numbers, AGREES if holds else DIFFERS,
-                 "few slipping cells keep QN(394,1) in use at every alpha, so the evidence is thin"
-                 if f["ql_q_cells"] * 2 < f["noisy_cells"] else "")
+    hot, in_use, cells = f["ql_q_cells_scattered"], f["ql_q_cells"], f["noisy_cells"]
+    sd_hot, step_hot = f["ql_sd_rises_scattered"], f["ql_step_rises_scattered"]
+    sd_rest, step_rest = f["ql_sd_rises"] - sd_hot, f["ql_step_rises"] - step_hot
+    p_cells, p_more = f["ql_policy_cells"], f["ql_policy_variance_higher_at_high_alpha"]
+    alphas = [a.strip() for a in str(f["alphas"]).split(",")]
+    numbers = (f"the nondeterministic study (alpha {f['alphas']}, the last {num(f['late'])} episodes, {num(cells)} "
+               f"slipping map-world cells): Q-learning's QN(394,1) is in use at every alpha in {num(in_use)} cells, "
+               f"{num(hot)} of them where a slip from 394 can enter a fail state (the target of eq. (1) scatters); "
+               f"there its late standard deviation rises with alpha in {share(sd_hot, hot)} and the size of a change "
+               f"in {share(step_hot, hot)}; in the other {num(in_use - hot)} in-use cells in {share(sd_rest, in_use - hot)} "
+               f"and {share(step_rest, in_use - hot)}. The variance of the greedy policy's success is higher at alpha "
+               f"0.9 than at 0.1 in {share(p_more, p_cells)} cells where the policy succeeds "
+               f"(rises steadily with alpha in {num(f['ql_policy_variance_rises'])})")
+    q_holds = hot > 0 and sd_hot == hot and step_hot == hot
+    policy_holds = p_cells > 0 and p_more * 2 > p_cells
+    verdict = AGREES if q_holds and policy_holds else (DIFFERS if hot and p_cells else UNTESTABLE)
+    note = (f"'might cause an oscillatory behavior': the Q values swing more at a high alpha where the target "
+            f"scatters in {share(sd_hot, hot)} cells, the policy flickers more in {share(p_more, p_cells)}; the "
+            f"evidence for the Q values is {num(hot)} cell{'' if hot == 1 else 's'} of {num(cells)}")
+    return Entry(numbers, verdict, note)
 
 
 @evaluates("future-nondeterministic")
