@@ -1687,15 +1687,13 @@ def _fell_early(src: Sources) -> Entry:
 def _exploitation(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     r = RECONSTRUCTION
-    worlds, parts = [], []
+    cells = _boltzmann_at_floor(f, list(VARIANTS))
+    worlds = [(label, mean >= rule("exploitation")) for label, mean, _, paths, _ in cells if paths > 0]
+    parts = []
     for map_name in _study_maps(f):
-        for variant in VARIANTS:
-            p = f[f"{map_name}|{variant}|p_greedy_mean_median"]
-            if f[f"{map_name}|{variant}|paths"] > 0:
-                worlds.append(((map_name, SHORT[variant]), p >= rule("exploitation")))
         parts.append(f"{map_name}: " + ", ".join(
-            f"{VARIANT_LABELS[v]} {num(f[f'{map_name}|{v}|p_greedy_mean_median'], 2)} "
-            f"({share(f[f'{map_name}|{v}|paths'], f[f'{map_name}|{v}|table_runs'])} paths)" for v in VARIANTS))
+            f"{VARIANT_LABELS[v]} {num(mean, 2)} ({share(paths, runs)} paths)"
+            for (m, short), mean, _, paths, runs in cells for v in VARIANTS if m == map_name and SHORT[v] == short))
     numbers = (f"tau reaches {num(f['config|tau_min'])} at episode {num(f['tau|first_at_min'])} and stays there; "
                f"share of training episodes failing, 1-200 against 201-500, reconstruction: Q-learning "
                f"{pct(f[f'{r}|ql|fail_share_1_200'])} / {pct(f[f'{r}|ql|fail_share_201_end'])} (last failure median "
@@ -1703,8 +1701,10 @@ def _exploitation(src: Sources) -> Entry:
                f"{pct(f[f'{r}|aql|fail_share_201_end'])}, #4 {pct(f[f'{r}|aql_qnof|fail_share_1_200'])} / "
                f"{pct(f[f'{r}|aql_qnof|fail_share_201_end'])}. Mean Boltzmann probability of the greedy action at "
                f"tau = {num(f['config|tau_min'])} along the final greedy path (median over runs): " + "; ".join(parts) + ".")
-    no_path = [(m, SHORT[v]) for m in _study_maps(f) for v in VARIANTS if f[f"{m}|{v}|paths"] == 0]
-    note = (f"'exploitation': that probability at least {num(rule('exploitation'))}; "
+    no_path = [label for label, _, _, paths, _ in cells if paths == 0]
+    note = (f"'exploitation': that probability at least {num(rule('exploitation'))} (the greedy action more likely than "
+            "all others together; the stricter 'only the action with the maximum Q value' is ql-greedy-at-convergence, "
+            "on the same data); "
             + (split_note(worlds) or ("so in every (map, algorithm) cell with a final path"
                                       if all(h for _, h in worlds) else
                                       "below it in every (map, algorithm) cell with a final path")))
@@ -1714,21 +1714,41 @@ def _exploitation(src: Sources) -> Entry:
     return Entry(numbers, over(worlds), note)
 
 
+def _boltzmann_at_floor(f: FactTable, variants):
+    """One reading of the final greedy paths for exploitation-after-200 and ql-greedy-at-convergence:
+    per (map, variant) with a final path, the Boltzmann probability of the greedy action at tau =
+    tau_min along it: (label, mean over the path, share of the path's states where it is at least
+    only_max, paths, runs kept), medians over the runs."""
+    cells = []
+    for map_name in _study_maps(f):
+        for variant in variants:
+            key = f"{map_name}|{variant}"
+            cells.append(((map_name, SHORT[variant]), f[f"{key}|p_greedy_mean_median"],
+                          f[f"{key}|p_greedy_only_share_median"], f[f"{key}|paths"], f[f"{key}|table_runs"]))
+    return cells
+
+
 @evaluates("ql-greedy-at-convergence")
 def _only_max(src: Sources) -> Entry:
     f = src.facts("claims_measured")
-    worlds, parts = [], []
-    for map_name in _study_maps(f):
-        key = f"{map_name}|ql"
-        s = f[f"{key}|p_greedy_only_share_median"]
-        worlds.append((map_name, not is_nan(s) and s >= rule("only_max_share")))
-        parts.append(f"{map_name}: {pct(s)} of the path's states (at S: {num(f[f'{key}|p_greedy_start_median'], 2)})")
+    cells = [c for c in _boltzmann_at_floor(f, ["ql"]) if c[3] > 0]
+    boltzmann = [(label, not is_nan(only) and only >= rule("only_max_share")) for label, _, only, _, _ in cells]
+    parts = [f"{label[0]}: {pct(only)} of the path's states (mean probability {num(mean, 2)})"
+             for label, mean, only, _, _ in cells]
     numbers = (f"Q-learning after 500 episodes, tau = {num(f['config|tau_min'])}: share of the final greedy path's states "
                f"where the Boltzmann choice takes the greedy action with probability at least {num(rule('only_max'))} "
-               "(median over runs): " + "; ".join(parts) + ".")
-    return Entry(numbers, over(worlds), "far from the goal the converged values of two moves differ by less than "
-                 "tau, so Boltzmann at tau = 1 still picks a non-greedy move often" if not all(h for _, h in worlds)
-                 else "")
+               "(median over runs): " + "; ".join(parts) + ". The greedy run after each episode (randomness removed, "
+               "Section IV-B) takes the action of largest Q at every state by definition.")
+    worlds = [("'selects' as the greedy run", True),
+              ("'selects' as the Boltzmann choice at tau_min", all(h for _, h in boltzmann))]
+    held = [label[0] for label, h in boltzmann if h]
+    shares = [only for _, _, only, _, _ in cells]
+    note = (f"the same data as exploitation-after-200, where the greedy action is more likely than all others together "
+            f"(mean probability at least {num(rule('exploitation'))}); 'only' it (probability at least "
+            f"{num(rule('only_max'))} at {pct(rule('only_max_share'))} of the path's states) holds on "
+            f"{len(held)} of {len(cells)} maps (shares {pct(min(shares))} to {pct(max(shares))}); "
+            + split_note(worlds))
+    return Entry(numbers, over(worlds), note)
 
 
 # --- the cost ----------------------------------------------------------------------------------------
