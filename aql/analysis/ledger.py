@@ -87,6 +87,10 @@ RULES = {
                     "counts as 'almost the same'"),
     "numerous": (50, "episodes: a median convergence episode at least this late counts as 'numerous trials'"),
     "many_updates": (100, "eq. (1) updates (median over seeds) that count as 'visited many times'"),
+    "q_star_tolerance": (0.01, "relative gap |QN - Q*| / |Q*| within which a pair's value counts as at the "
+                         "world's fixed point Q* (Fig. 5's 1%)"),
+    "theorem_share": (0.99, "share of the pairs updated at least many_updates times that must sit at Q* for "
+                      "'converges as pairs are visited many times'"),
     "converged_most": (0.5, "share of seeds in which such a pair must have converged"),
     "settled": (0.9, "share of runs reaching a goal whose QN along the final path sits at its fixed point "
                 "for 'the same values' under a temperature schedule"),
@@ -850,6 +854,186 @@ def schedule_facts(schedules: pd.DataFrame, main: pd.DataFrame, facts=None):
     return f
 
 
+# --- beyond the main study: the theorem, the start of the schedule, gamma, c ---------------------
+
+THEOREM = {"episodes": 5000, "tau": 20.0, "seeds": 3}  # long Q-learning runs that visit every pair often
+START_TAUS = (1.0, 10.0, 50.0)  # tau_max of eq. (6) for a start lower than the paper's 200 (floor 1)
+START_SEEDS = 40  # seeds per map and variant of those runs (the main study's first seeds for 200)
+GAMMAS = (0.1, 0.5, 0.9, 0.99)  # discount rates for gamma-horizon (Q* by value iteration)
+C_SIZES = (10, 20, 30)  # map sizes for c-larger-for-large-state-space
+C_VALUES = (1, 3, 6, 10)
+C_RUN = {"episodes": 1000, "seeds": 10}
+
+
+def _within(q, q_star, tolerance):
+    return np.abs(q - q_star) <= tolerance * np.abs(q_star) + 1e-9
+
+
+def theorem_facts(sources, config, facts=None, episodes=THEOREM["episodes"], tau=THEOREM["tau"],
+                  seeds=THEOREM["seeds"], root_seed=2008):
+    """The textbook convergence result, as meant: long Q-learning runs (``episodes`` at a constant
+    ``tau``, so that every reachable pair is taken many times) on each map of ``sources``, QN against
+    Q* of the world (value iteration, :func:`aql.analysis.stochastic.optimal_q`), by how often eq. (1)
+    updated the pair."""
+    import aql
+
+    from ..world.transitions import build_world
+    from .stochastic import optimal_q
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    tolerance = rule("q_star_tolerance")
+    f.add("theorem|episodes", episodes, "long Q-learning runs for the convergence theorem: episodes")
+    f.add("theorem|tau", tau, "their constant temperature")
+    f.add("theorem|seeds", seeds, "their seeds per map")
+    levels = (1, 10, rule("many_updates"))
+    for source in sources:
+        grid = source.grid()
+        world = build_world(grid)
+        q_star = optimal_q(world, config.gamma)
+        counts = {n: [0, 0] for n in levels}
+        worst = 0.0
+        for seed in range(seeds):
+            record = aql.run("ql", seed, config.replace(episodes=episodes, tau_max=tau, tau_min=tau), grid,
+                             root_seed=root_seed)
+            ok = _within(record.q_normal, q_star, tolerance)
+            for n in levels:
+                chosen = world.valid & (record.updates >= n)
+                counts[n][0] += int(chosen.sum())
+                counts[n][1] += int((ok & chosen).sum())
+            many = world.valid & (record.updates >= levels[-1])
+            if many.any():
+                worst = max(worst, float(np.max(np.abs(record.q_normal - q_star)[many])))
+        key, what = f"theorem|{source.name}", f"{source.name}, long Q-learning runs"
+        f.add(f"{key}|valid_pairs", int(world.valid.sum()) * seeds, f"{what}: valid pairs over the runs")
+        for n in levels:
+            f.add(f"{key}|pairs_{n:g}", counts[n][0], f"{what}: pairs updated at least {n:g} times, over the runs")
+            f.add(f"{key}|at_q_star_{n:g}", counts[n][1], f"{what}: of them, QN within {tolerance:g} of |Q*|")
+        f.add(f"{key}|worst_gap_many", worst, f"{what}: largest |QN - Q*| over the pairs updated at least "
+              f"{levels[-1]:g} times")
+    return f
+
+
+def start_specs(n_seeds: int, root_seed: int):
+    """Both algorithms on every map of the study with eq. (6) started lower than the paper's tau_max
+    = 200 (:data:`START_TAUS`, the same fall of 1 per episode to the floor 1), under the default
+    readings and #4."""
+    from ..runs.spec import make_spec
+
+    readings = []
+    for t in START_TAUS:
+        readings.append((f"tau_max {t:g}", {"tau_max": t, "tau_min": 1.0}))
+        readings.append((f"tau_max {t:g}, #4", {"tau_max": t, "tau_min": 1.0, "q_normal_on_fail": True}))
+    return make_spec(study_sources(), ["ql", "aql"], range(n_seeds), root_seed=root_seed, readings=readings,
+                     batch_seeds=50, name="claims_start")
+
+
+def start_facts(start: pd.DataFrame, main: pd.DataFrame, facts=None):
+    """Per map, variant and tau_max (the paper's 200 from the main study's first seeds, the others from
+    :func:`start_specs`): runs, converged, median convergence (a run that never converges later than
+    any) and runs ending on the shortest path."""
+    from .summaries import summarize
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    seeds = int(start["seed"].nunique())
+    base = main[main["seed"] < seeds].copy()
+    table = pd.concat([base, start], ignore_index=True)
+    table["variant"] = np.where(table["algorithm"] == "ql", "ql",
+                                np.where(table["q_normal_on_fail"], "aql_qnof", "aql"))
+    table = table.drop_duplicates(["map", "tau_max", "variant", "seed"])
+    f.add("start|taus", ", ".join(f"{t:g}" for t in sorted(set(table["tau_max"]))),
+          "tau_max of eq. (6) compared (tau falls by 1 per episode to 1)")
+    f.add("start|seeds", seeds, "seeds per map, variant and tau_max")
+    for (map_name, variant, tau_max), rows in table.groupby(["map", "variant", "tau_max"], sort=False):
+        s = summarize(rows, ["map"]).iloc[0]
+        key, what = f"start|{map_name}|{variant}|{tau_max:g}", f"{map_name}, {VARIANT_LABELS[variant]}, tau_max {tau_max:g}"
+        f.add(f"{key}|converged", int(s["converged"]), f"{what}: runs that converge")
+        f.add(f"{key}|convergence_median", float(s["convergence_median"]),
+              f"{what}: median convergence episode, a run that never converges later than any (empty: never)")
+        f.add(f"{key}|at_optimum", int(s["at_optimum"]), f"{what}: runs ending on the shortest path")
+    return f
+
+
+def gamma_facts(world, gammas=GAMMAS, facts=None):
+    """Q* of the reconstruction for each discount rate (value iteration to no change): the value of S,
+    whose goal lies a whole path ahead, beside the +100 of a goal one move ahead."""
+    from .stochastic import optimal_q
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    start = int(world.start)
+    for gamma in gammas:
+        q = optimal_q(world, gamma, tolerance=0.0)
+        f.add(f"gamma|{gamma:g}|value_at_start", float(np.nanmax(q[start])),
+              f"gamma {gamma:g}: max Q* at S (a move into a goal is worth 100)")
+    return f
+
+
+def on_policy_facts(world, gamma=0.9, taus=(1.0, 20.0), facts=None):
+    """What an on-policy learner (SARSA) would converge to instead of Q*: Q^pi of the fixed Boltzmann
+    policy over Q* at each tau (policy evaluation), at S, against Q*(S)."""
+    from ..world.transitions import INTO_FAIL, INTO_GOAL
+    from .stochastic import optimal_q
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    q_star = optimal_q(world, gamma)
+    start = int(world.start)
+    ends = (world.kind[:, :, 0] == INTO_GOAL) | (world.kind[:, :, 0] == INTO_FAIL)
+    reward, nxt = world.reward[:, :, 0], world.next_state[:, :, 0]
+    f.add("onpolicy|q_star_start", float(np.nanmax(q_star[start])), "max Q* at S (gamma 0.9)")
+    for tau in taus:
+        z = np.where(world.valid, q_star / tau, -np.inf)
+        z = z - z.max(axis=1, keepdims=True)
+        pi = np.where(world.valid, np.exp(z), 0.0)
+        pi /= np.where(pi.sum(axis=1, keepdims=True) > 0, pi.sum(axis=1, keepdims=True), 1.0)
+        q = np.zeros_like(reward, dtype=float)
+        for _ in range(100_000):
+            v = (pi * q).sum(axis=1)
+            new = np.where(world.valid, reward + gamma * np.where(ends, 0.0, v[nxt]), 0.0)
+            done = np.max(np.abs(new - q)) < 1e-12
+            q = new
+            if done:
+                break
+        f.add(f"onpolicy|tau_{tau:g}|q_pi_start", float(np.max(np.where(world.valid[start], q[start], -np.inf))),
+              f"max Q^pi at S for the Boltzmann policy over Q* at tau {tau:g} (SARSA's fixed point)")
+    return f
+
+
+def c_facts(facts=None, sizes=C_SIZES, values=C_VALUES, episodes=C_RUN["episodes"], seeds=C_RUN["seeds"],
+            root_seed=2008):
+    """The accelerated algorithm (#4's reading, under which it converges on these maps) on the first
+    'scattered' map of each size (:func:`aql.world.mapgen.generate_map`, only a reachable goal
+    asked), for each c: the median convergence episode over ``seeds`` runs of ``episodes``."""
+    import aql
+
+    from ..runs.records import run_row
+    from ..world import mapgen
+    from .summaries import median_or_never
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    f.add("c_study|episodes", episodes, "c and map size: episodes per run")
+    f.add("c_study|seeds", seeds, "c and map size: seeds per cell")
+    f.add("c_study|sizes", ", ".join(str(n) for n in sizes), "c and map size: map sizes (n x n)")
+    f.add("c_study|values", ", ".join(str(c) for c in values), "c and map size: values of c")
+    for size in sizes:
+        constraints = mapgen.Constraints(height=size, width=size, path_length=None, free_states=(),
+                                         goal_next_to=None)
+        grid = mapgen.generate_map("scattered", 0, 2008, constraints).grid
+        for c in values:
+            config = aql.Config(c=c, episodes=episodes, q_normal_on_fail=True)
+            conv = [run_row(aql.run("aql", s, config, grid, root_seed=root_seed))["convergence_stable"]
+                    for s in range(seeds)]
+            conv = np.array([episodes + 1 if is_nan(x) else x for x in conv], dtype=float)
+            f.add(f"c_study|{size}|{c}|median", median_or_never(conv, episodes),
+                  f"{size} x {size}, c = {c}: median convergence episode (never later than any; empty: never)")
+            f.add(f"c_study|{size}|{c}|converged", int((conv <= episodes).sum()), f"{size} x {size}, c = {c}: runs "
+                  "that converge")
+    return f
+
+
 def identity_facts(table: pd.DataFrame, facts=None):
     """Both algorithms on the map without fail cells, seed by seed: are the records identical?"""
     from .verdicts import Facts
@@ -1025,14 +1209,8 @@ evaluates("sa-q-learning")(_not_testable(
     "no implementation of SA-Q-learning here to run on the same map"))
 evaluates("two-mode-huge-memory")(_not_testable(
     "no implementation of two-mode Q-learning [9] here to compare memory and time with"))
-evaluates("ql-off-policy")(_not_testable(
-    "no SARSA, temporal-difference or actor-critic learner here to compare with"))
-evaluates("gamma-horizon")(_not_testable(
-    "every run here uses the paper's gamma = 0.9; no study varies it"))
 evaluates("qf-temporary-other-schemes")(_not_testable(
     "no eligibility-trace or function-approximation variant carrying QF here"))
-evaluates("c-larger-for-large-state-space")(_not_testable(
-    "no study varies c, and every map here is 20 x 20 (the text fixes the size)"))
 
 
 # --- the readings of the reconstruction (data/readings.csv) ---------------------------------------
@@ -1392,25 +1570,30 @@ def _tradeoff(src: Sources) -> Entry:
 
 @evaluates("tau-high-then-low")
 def _high_then_low(src: Sources) -> Entry:
-    f, names = _schedules(src)
+    """Start high then decrease (eq. (6) from tau_max = 200) against starting low (the same fall from a
+    lower tau_max, or tau = 1 throughout), on every map of the study, each variant: 'performance'
+    read as the paper's, the convergence episode."""
+    f = src.facts("claims_measured")
+    taus = [float(t) for t in str(f["start|taus"]).split(",")]
+    high, lows = max(taus), [t for t in taus if t < max(taus)]
     worlds, parts = [], []
-    for variant in ("ql", "aql", "aql_qnof"):
-        base = _schedule_convergence(f, SCHEDULE_DEFAULT, variant)
-        others = [n for n in names if n != SCHEDULE_DEFAULT]
-        best = all(_faster(base, _schedule_convergence(f, n, variant)) for n in others)
-        if not (is_nan(base) and all(is_nan(_schedule_convergence(f, n, variant)) for n in others)):
-            worlds.append((VARIANT_LABELS[variant], best))
-        parts.append(f"{VARIANT_LABELS[variant]}: " + ", ".join(
-            f"{n} {episode(_schedule_convergence(f, n, variant))} "
-            f"({share(f[f'schedule|{n}|{variant}|converged'], f[f'schedule|{n}|{variant}|runs'])})"
-            for n in names))
-    numbers = "median convergence episode on the reconstruction (runs converging): " + "; ".join(parts) + "."
-    none = [VARIANT_LABELS[v] for v in ("ql", "aql", "aql_qnof")
-            if all(is_nan(_schedule_convergence(f, n, v)) for n in names)]
-    note = split_note(worlds) or ("the decreasing schedule converges first for each" if all(h for _, h in worlds)
-                                  else "a constant temperature converges first for each")
-    if none:
-        note += f"; {listing(none)} converges under no schedule"
+    for m in _study_maps(f):
+        cells = []
+        for v in VARIANTS:
+            med = {t: f[f"start|{m}|{v}|{t:g}|convergence_median"] for t in taus}
+            if all(is_nan(x) for x in med.values()):
+                cells.append(f"{SHORT[v]} never under any")
+                continue
+            worlds.append(((m, SHORT[v]), all(_faster(med[high], med[t]) for t in lows)))
+            cells.append(f"{SHORT[v]} " + " / ".join(episode(med[t]) for t in taus))
+        parts.append(f"{m}: " + ", ".join(cells))
+    numbers = (f"median convergence episode ({num(f['start|seeds'])} seeds; a run that never converges later than any), "
+               f"tau_max = {' / '.join(f'{t:g}' for t in taus)} with tau falling by 1 per episode to 1 (Q-learning, "
+               "accelerated default, #4): " + "; ".join(parts) + ".")
+    held = [label for label, h in worlds if h]
+    note = (f"'start at high value': tau_max = {high:g} converges before every lower start; it does in "
+            f"{len(held)} of {len(worlds)} (map, algorithm) cells where some start converges"
+            + (f" ({_grouped(held)})" if held and len(held) < len(worlds) else ""))
     return Entry(numbers, over(worlds), note)
 
 
@@ -1803,19 +1986,32 @@ def _not_every_step(src: Sources) -> Entry:
 
 @evaluates("ql-converges-with-visits-intro", "ql-converges-with-visits-ii")
 def _visits(src: Sources) -> Entry:
+    """The textbook result, tested as meant: long runs in which every reachable pair is taken many
+    times, QN against the world's fixed point Q*; the paper's 500 episodes beside it."""
+    f = src.facts("claims_measured")
     t = src.table("fig5_q_values_never_updated")
+    many, share_needed = rule("many_updates"), rule("theorem_share")
+    worlds, parts = [], []
+    for m in _study_maps(f):
+        k = f"theorem|{m}"
+        n1, n_many, ok = f[f"{k}|pairs_1"], f[f"{k}|pairs_{many:g}"], f[f"{k}|at_q_star_{many:g}"]
+        worlds.append((m, n_many > 0 and ok / n_many >= share_needed))
+        parts.append(f"{m}: {share(ok, n_many)} pairs updated at least {num(many)} times at Q* (of "
+                     f"{share(f[f'{k}|at_q_star_1'], n1)} updated at all), largest gap {num(f[f'{k}|worst_gap_many'], 2)}")
     ql = t[t["variant"] == "ql"]
-    many = ql[ql["final_updates_median"] >= rule("many_updates")]
-    worlds = [(r.pair, r.seeds_converged / r.seeds >= rule("converged_most")) for r in many.itertuples()]
-    numbers = ("Q-learning after 500 episodes, tracked pairs (median eq. (1) updates; seeds within 1% of the optimal "
-               "value to the end): " + "; ".join(f"{r.pair} {num(r.final_updates_median)} updates, "
-                                                 f"{share(r.seeds_converged, r.seeds)} converged"
-                                                 for r in ql.itertuples()) + ".")
-    note = (f"'visited many times': at least {num(rule('many_updates'))} updates; "
-            + ("every such pair converged in most seeds" if all(h for _, h in worlds) else
-               f"of those, {listing([p for p, h in worlds if not h])} converged in fewer than half the seeds: "
-               "many visits to a pair are not enough while the pairs after it on the way to a goal have not converged"))
-    return Entry(numbers, AGREES if all(h for _, h in worlds) else DIFFERS, note)
+    short = [r.pair for r in ql.itertuples() if r.final_updates_median >= many and 2 * r.seeds_converged <= r.seeds]
+    numbers = (f"Q-learning, {num(f['theorem|seeds'])} runs of {num(f['theorem|episodes'])} episodes at constant tau "
+               f"{num(f['theorem|tau'])} per map, QN within {pct(rule('q_star_tolerance'))} of Q* (value iteration): "
+               + "; ".join(parts) + f". In the paper's 500 episodes (Fig. 5, {num(ql['seeds'].iloc[0])} seeds), "
+               + (f"{listing(short)} take at least {num(many)} updates (median) and settle in at most half the seeds"
+                  if short else f"every tracked pair with at least {num(many)} updates settles in most seeds"))
+    note = (f"'visited many times': at least {num(many)} eq. (1) updates; the pair at Q* in at least "
+            f"{pct(share_needed)} of cases on a map; " + (split_note(worlds) or ("on every map" if all(h for _, h in worlds)
+                                                                                   else "on no map")))
+    if short:
+        note += ("; within the paper's 500 episodes those pairs do not settle though taken often: the theorem asks "
+                 "every pair to be visited many times, which long runs give")
+    return Entry(numbers, over(worlds), note)
 
 
 NEVER = math.inf  # a median convergence episode beyond the last episode: later than any
@@ -2394,6 +2590,80 @@ def _future(src: Sources) -> Entry:
                "does the acceleration survive slips: " + "; ".join(f"{k}: {v}" for k, v in answers))
     return Entry(numbers, UNTESTABLE, "a statement of what the paper left undone; the study answers the question it "
                  "leaves, not the sentence")
+
+
+@evaluates("gamma-horizon")
+@construction("Q* of a goal-only deterministic world is 100 gamma^(k-1) for a goal k moves ahead, so its weight "
+              "follows gamma by the definition of the discounted return")
+def _gamma(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    gammas = sorted(float(k.split("|")[1]) for k in f.keys() if k.startswith("gamma|") and k.endswith("|value_at_start"))
+    values = [f[f"gamma|{g:g}|value_at_start"] for g in gammas]
+    rising = all(b > a for a, b in zip(values, values[1:]))
+    numbers = ("the value at S of the reconstruction's goal, a shortest path ahead (Q* by value iteration), beside "
+               "the 100 of a goal one move ahead: " + "; ".join(f"gamma {g:g}: {num(v, 3)}" for g, v in zip(gammas, values)))
+    near_zero, near_one = values[0] < 1e-6, values[-1] > 50
+    return Entry(numbers, AGREES if rising and near_zero and near_one else DIFFERS,
+                 f"the far goal's value rises with gamma; at gamma {gammas[0]:g} it is below a millionth, at "
+                 f"{gammas[-1]:g} above half an immediate goal's")
+
+
+@evaluates("c-larger-for-large-state-space")
+def _c_size(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    sizes = [int(x) for x in str(f["c_study|sizes"]).split(",")]
+    values = [int(x) for x in str(f["c_study|values"]).split(",")]
+    best, parts = {}, []
+    for n in sizes:
+        med = {c: f[f"c_study|{n}|{c}|median"] for c in values}
+        finite = {c: m for c, m in med.items() if not is_nan(m)}
+        if finite:
+            best[n] = min(finite, key=lambda c: (finite[c], c))
+        parts.append(f"{n} x {n}: " + ", ".join(f"c = {c} {episode(med[c])} ({num(f[f'c_study|{n}|{c}|converged'])} "
+                                                 "converge)" for c in values))
+    numbers = (f"accelerated (QN also updated on fail moves, #4), the first 'scattered' map of each size, "
+               f"{num(f['c_study|seeds'])} seeds of {num(f['c_study|episodes'])} episodes, median convergence episode "
+               "(never later than any): " + "; ".join(parts)
+               + ". Best c by size: " + ", ".join(f"{n} x {n}: {c}" for n, c in best.items()))
+    if len(best) < 2:
+        return Entry(numbers, UNTESTABLE, "fewer than two sizes where some c converges")
+    ordered = [best[n] for n in sizes if n in best]
+    grows = ordered[-1] > ordered[0] and all(b >= a for a, b in zip(ordered, ordered[1:]))
+    return Entry(numbers, AGREES if grows else DIFFERS,
+                 "'adjusted to high' for a large state space: the best c grows with the map's size; "
+                 + ("it does" if grows else "it does not") + "; one map per size, under #4 only")
+
+
+@evaluates("ql-off-policy")
+def _off_policy(src: Sources) -> Entry:
+    """Off-policy: Q-learning's values are those of the greedy policy whatever the behaviour; an
+    on-policy learner's fixed point (SARSA's Q^pi) is the behaviour policy's own."""
+    f = src.facts("claims_measured")
+    _, names = _schedules(src)
+    settled = []
+    for name in names:
+        key = f"schedule|{name}|ql"
+        if f[f"{key}|reach_goal"]:
+            settled.append((name, f[f"{key}|settled"] / f[f"{key}|reach_goal"] >= rule("settled")))
+    maps = _study_maps(f)
+    many = rule("many_updates")
+    theorem = all(f[f"theorem|{m}|at_q_star_{many:g}"] >= rule("theorem_share") * f[f"theorem|{m}|pairs_{many:g}"]
+                  for m in maps)
+    star = f["onpolicy|q_star_start"]
+    taus = sorted(float(k.split("|")[1].removeprefix("tau_")) for k in f.keys()
+                  if k.startswith("onpolicy|tau_"))
+    q_pi = {t: f[f"onpolicy|tau_{t:g}|q_pi_start"] for t in taus}
+    differs = all(abs(star - v) > rule("exact_gap") for v in q_pi.values())
+    numbers = (f"Q-learning's QN along its final path sits at the fixed point of the greedy policy under "
+               f"{share(sum(h for _, h in settled), len(settled))} behaviour schedules with a final path "
+               f"({listing([n for n, _ in settled])}), and at Q* after long runs at tau {num(f['theorem|tau'])} on "
+               f"{'every' if theorem else 'not every'} map; an on-policy learner (SARSA) behaving by Boltzmann over "
+               f"Q* converges to that policy's Q^pi instead: at S "
+               + ", ".join(f"{num(v, 3)} at tau {t:g}" for t, v in q_pi.items()) + f", against Q*(S) = {num(star, 3)}")
+    ok = all(h for _, h in settled) and theorem and differs
+    return Entry(numbers, AGREES if ok else DIFFERS,
+                 "no SARSA learner runs here: its fixed point is computed by policy evaluation; the "
+                 "off-policy half is Q-learning's own runs")
 
 
 # --- the notebook's verdict ---------------------------------------------------------------------------
