@@ -180,9 +180,9 @@ CLAIMS: tuple[Claim, ...] = (
        "State-action value, a value for each action from each state, converges to the optimal value "
        "as state-action pairs are visited many times by the agent.",
        "qualitative", "background", _r(QL_RUN, 17),
-       "|QN - 100 * 0.9^(k-1)| of the tracked pairs (k moves from a goal) against their update "
-       "counts at episode 500, Q-learning",
-       "fig5_q_values"),
+       "long Q-learning runs (5,000 episodes at tau 20) on every map of the claims study: the share "
+       "of pairs updated at least 100 times whose QN sits at Q* of the world (value iteration)",
+       "claims"),
     _c("sa-q-learning", "I",
        "To improve the speed of learning, SA-Q-learning proposed by Guo finds out the proper balance "
        "between exploration and exploitation and learns the optimal policy [6].",
@@ -262,6 +262,10 @@ CLAIMS: tuple[Claim, ...] = (
        "would need an implementation of two-mode Q-learning [9] to compare memory and time per step "
        "with Q-learning; not planned here",
        ""),
+    _c("two-mode-lineage", "I",
+       "Subsequently, this paper modifies two-mode Q-learning",
+       "qualitative", "background", (), _NOT_HERE + " (the lineage of the method: no two-mode Q-learning here to "
+       "compare the code with)", "", False),
     _c("aql-small-memory-user-set", "I",
        "the proposed algorithm requires small memory size, which can be set by user",
        "qualitative", "property", (8,),
@@ -296,6 +300,13 @@ CLAIMS: tuple[Claim, ...] = (
        "when only a goal does, as both tables' loops say",
        "readings"),
     # --- II. Preliminaries ------------------------------------------------------------------
+    _c("rl-maximize-long-term", "II",
+       "In reinforcement learning, the purpose of agent is to discover the optimal action in an environmental state "
+       "so as to maximize a reward in long term.",
+       "qualitative", "background", _r(QL_RUN, 16),
+       "Q-learning's values against Q* of the world after long runs: where they sit at Q*, the greedy action is the "
+       "optimal one, whose discounted return is the largest",
+       "claims"),
     _c("ql-not-affected-by-policy", "II",
        "Q-learning, one of the well-known schemes in the reinforcement learning [2], is easy to "
        "implement and is not affected by a learning policy.",
@@ -322,9 +333,9 @@ CLAIMS: tuple[Claim, ...] = (
        "As \u03b3 gets closer to 0, the agent will tend to consider only immediate reward, whereas "
        "the agent will consider future reward with greater weight as \u03b3 becomes closer to 1.",
        "qualitative", "background", (),
-       "converged QN k moves from a goal is 100 * gamma^(k-1): its value at S, and the greedy "
-       "path's length, for gamma from 0.1 to 0.99",
-       ""),
+       "Q* at S (value iteration), 100 gamma^(n-1) for the goal a shortest path ahead, for gamma "
+       "0.1, 0.5, 0.9 and 0.99, against the 100 of a goal one move ahead",
+       "claims"),
     _c("exploration-tradeoff-needed", "II",
        "Since excessive exploratory action selections prevent the progress of Q-learning, the "
        "trade-off between exploration and exploitation is needed.",
@@ -348,8 +359,10 @@ CLAIMS: tuple[Claim, ...] = (
        "Unlike temporal-difference learning, actor-critic learning, and SARSA, Q-learning is "
        "off-policy learning.",
        "qualitative", "background", (),
-       "would need a SARSA baseline (e.g. CliffWalking's safe against optimal path); not planned",
-       ""),
+       "Q-learning's values at the greedy policy's fixed point under several behaviour schedules and at "
+       "Q* after long runs, against the fixed point Q^pi an on-policy learner (SARSA) would reach behaving "
+       "by Boltzmann over Q* (policy evaluation)",
+       "claims"),
     _c("ql-learned-irrespective-of-policy", "II",
        "In other words, the state-action value function of a selected action made by the agent is "
        "learned irrespective of the policy due to the presence of max operator in (1).",
@@ -377,8 +390,9 @@ CLAIMS: tuple[Claim, ...] = (
        "Consequently, Q value of the state-action pairs will converge to the optimal value if the "
        "state and action pairs are visited many times by the agent.",
        "qualitative", "background", _r(QL_RUN, 17),
-       "update count against |QN - 100 * 0.9^(k-1)| per tracked pair at episode 500, Q-learning",
-       "fig5_q_values"),
+       "long Q-learning runs (5,000 episodes at tau 20) on every map of the claims study: the share "
+       "of pairs updated at least 100 times whose QN sits at Q* of the world (value iteration)",
+       "claims"),
     # --- III. Accelerated Q-learning having fail states ----------------------------------
     _c("ql-fail-q-decreases", "III",
        "By receiving the negative reward, the Q value of the state-action pair reaching the fail "
@@ -402,6 +416,17 @@ CLAIMS: tuple[Claim, ...] = (
        "convergence episodes with a step threshold counted as a failure and blamed (#9 "
        "alternative) against none",
        "readings"),
+    _c("fail-state-is-failure", "III-A",
+       "When environment has one or more fail states, a situation where the agent reaches one of these fail states "
+       "is regarded as a failure experience as well.",
+       "qualitative", "property", (3,),
+       "every move into a fail state in real runs is blamed by eqs. (4)-(5) (the Tables I-II notebook's check)",
+       "table1_2_algorithms"),
+    _c("fig1-caption", "Fig. 1 caption",
+       "Block diagram of accelerated Q-learning having fail states",
+       "qualitative", "setup", (),
+       "our Fig. 1: its blocks and the equations they draw, every name in it resolved in the code",
+       "fig1_block_diagram"),
     _c("main-principle-next-episode", "III-A",
        "the main principle of proposed algorithm is that the agent increases the probability of not "
        "going into the fail state and will have a greater chance of entering into a goal state in "
@@ -436,8 +461,8 @@ CLAIMS: tuple[Claim, ...] = (
        "of learning, \u03c4 in (2) and (3) should start at high value in the early stage, and "
        "decrease to reduce the characteristic of exploration as the number of episode increases.",
        "qualitative", "property", (5, 14, 18),
-       "convergence episodes of both algorithms under constant tau 1 and 200 against the "
-       "decreasing schedule (6), on the reconstruction",
+       "convergence episodes of both algorithms with eq. (6) started at tau_max = 200 against "
+       "lower starts (1, 10, 50; the same fall to 1), on every map of the claims study",
        "claims"),
     _c("ql-needs-much-experience", "III-A",
        "In Q-learning, the agent requires a lot of experience through exploration of the "
@@ -489,10 +514,9 @@ CLAIMS: tuple[Claim, ...] = (
        "in order to" + QUOTE_JOINER + "set more failure probabilities for the past state-action "
        "pairs.",
        "qualitative", "property", (1, 8),
-       "the c (1 to 8) giving the earliest median convergence episode against the size of the "
-       "map: would need runs over c on maps of several sizes; every study here uses c = 3 on "
-       "20 x 20 maps",
-       ""),
+       "the c (1, 3, 6, 10) giving the earliest median convergence episode of the accelerated "
+       "algorithm (#4) on generated maps of 10 x 10, 20 x 20 and 30 x 30",
+       "claims"),
     _c("trace-length-max-2c", "III-B",
        "In (4), the maximum number of l is 2c.",
        "quantitative", "property", (),
@@ -550,6 +574,11 @@ CLAIMS: tuple[Claim, ...] = (
        "pF given to the move into the fail state in every blamed trace: pmax = 0.9",
        "fig2_traces"),
     # --- Table II (announced at the end of III-B) -------------------------------------
+    _c("fig2-caption", "Fig. 2 caption",
+       "State-action traces of fail and success episodes",
+       "qualitative", "setup", AQL_RUN,
+       "our Fig. 2: the traces of a window of real training episodes, fail and goal, with the blamed pairs",
+       "fig2_traces"),
     _c("table2-qn-else-branch", "Table II",
        "If (Fail State) Calculate length, l, using (4) to be discounted in QF Assign failure "
        "probability, pF , from m \u2212 l to m using (5) Update QF using (2) Else",
@@ -626,6 +655,13 @@ CLAIMS: tuple[Claim, ...] = (
        "reward -100 on entering an F cell, 0 on every other move; whether the accelerated agent's "
        "QN ever learns the -100 is #4",
        "claims"),
+    _c("grid-world-purpose", "IV-A",
+       "In the grid world, the purpose of the agent is to find out the optimum path to arrive at the goal state "
+       "starting from the start state, and to maximize the reward it receives.",
+       "qualitative", "setup", (1,),
+       "the return Q*(S) of the world's rewards (value iteration) against 100 gamma^(n-1) for the map's shortest "
+       "fail-free path n: the path of largest return is the shortest; the share of runs ending on it",
+       "claims"),
     _c("fig3-caption-20x20", "Fig. 3 caption",
        "20 \u00d7 20 grid world having fail states",
        "quantitative", "setup", (1,),
@@ -669,6 +705,11 @@ CLAIMS: tuple[Claim, ...] = (
        "dotted line represents the result of proposed algorithm.",
        "qualitative", "setup", (),
        "our Fig. 4: greedy actions-to-goal against the episode, Q-learning solid, accelerated dotted",
+       "fig4_learning_curve"),
+    _c("fig4-caption", "Fig. 4 caption",
+       "Learning graph between conventional Q-learning and the proposed algorithm",
+       "qualitative", "setup", (),
+       "our Fig. 4: the greedy length after each episode, both algorithms, over 1,000 seeds",
        "fig4_learning_curve"),
     _c("greedy-run-after-each-episode", "IV-B",
        "After each episode, the randomness in Boltzmann action selection was removed and counted "
@@ -719,14 +760,15 @@ CLAIMS: tuple[Claim, ...] = (
        "Total received reward for Q-learning was 975.7 where this value was 971.3 for the proposed "
        "algorithm.",
        "quantitative", "result", _r(QL_RUN, GREEDY_RUN, REWARD),
-       "sum of QN along Q-learning's final greedy path over seeds (#13: 1000 (1 - 0.9^35) = 975.0 "
-       "when converged), against 975.7",
+       "six readings of the undefined total, per run of the claims study: the sum of QN or of QT "
+       "along the final path (#13: at most 1000 (1 - 0.9^35) = 975.0), the return from S, the last "
+       "episode's reward, training's total and discounted total, against 975.7",
        "fig4_learning_curve"),
     _c("aql-total-reward-971-3", "IV-B",
        "Total received reward for Q-learning was 975.7 where this value was 971.3 for the proposed "
        "algorithm.",
        "quantitative", "result", _r(AQL_RUN, GREEDY_RUN, REWARD),
-       "sum of QN (and of QT) along the accelerated algorithm's final greedy path against 971.3, "
+       "the same six readings for the accelerated algorithm (default readings and #4) against 971.3, "
        "which lies above a converged 33-action path's 1000 (1 - 0.9^33) = 969.1",
        "fig4_learning_curve"),
     _c("aql-performance-enhanced", "IV-B",
@@ -801,9 +843,10 @@ CLAIMS: tuple[Claim, ...] = (
        "Conventional Q-learning never visited several states such as Q(394, 1), Q(394, 2), "
        "Q(191, 4), Q(67, 1), etc, and updated the corresponding state-action value.",
        "quantitative", "result", _r(QL_RUN, 2, 15),
-       "seeds in which Q-learning never updates each of Q(394,1), Q(394,2), Q(191,4), Q(67,1) in "
-       "500 episodes, and by episode 200",
-       "fig5_q_values"),
+       "per map of the claims study, the share of Q-learning's runs that update none of Q(394,1), "
+       "Q(394,2), Q(191,4), Q(67,1) in episodes 1-20 (the inference's early reading) and in all 500 "
+       "(the literal one): a remark about one run, judged run by run",
+       "claims"),
     _c("ql-always-fell-early", "IV-B",
        "In other words, Q-learning always fell into one of fail states in the early stage of "
        "episode.",

@@ -1202,7 +1202,7 @@ def _not_testable(why: str):
 
 
 for _id in ("rl-td-watkins", "rl-applications", "ql-used-model-free-easy", "human-feedback-ql",
-            "aql-novel-intro", "two-mode-separates-episodes", "two-mode-psychology", "epsilon-greedy-decay",
+            "aql-novel-intro", "two-mode-separates-episodes", "two-mode-lineage", "two-mode-psychology", "epsilon-greedy-decay",
             "aql-novel-conclusion", "ql-many-iterations-real"):
     evaluates(_id)(_not_testable(""))
 evaluates("sa-q-learning")(_not_testable(
@@ -2664,6 +2664,85 @@ def _off_policy(src: Sources) -> Entry:
     return Entry(numbers, AGREES if ok else DIFFERS,
                  "no SARSA learner runs here: its fixed point is computed by policy evaluation; the "
                  "off-policy half is Q-learning's own runs")
+
+
+@evaluates("fail-state-is-failure")
+@construction("the code was written from Table II, whose fail branch is this definition")
+def _fail_is_failure(src: Sources) -> Entry:
+    ok, n = _blame_check(src)
+    return Entry(f"in {num(n)} fail episodes of real runs (Tables I-II notebook) the move into the fail state was "
+                 f"blamed by eqs. (4)-(5), as a failure experience: {ok}", AGREES if ok and n else DIFFERS,
+                 "a too-long episode counts as one only under #9's alternative (failure-step-threshold)")
+
+
+@evaluates("fig1-caption")
+@construction("our Fig. 1 was drawn to the caption")
+def _caption1(src: Sources) -> Entry:
+    f = src.facts("fig1_block_diagram_verdict")
+    ok = f["not_reached"] == 0 and f["equations_not_drawn"] == "none"
+    return Entry(f"our block diagram: {num(f['boxes'])} blocks drawing eqs. {f['equations_drawn']}; {num(f['functions'])} "
+                 f"names of the code in it, {num(f['not_reached'])} not reached from the loop; equations the loop calls "
+                 f"and the diagram leaves out: {f['equations_not_drawn']}", AGREES if ok else DIFFERS,
+                 "the paper's figure is lost")
+
+
+@evaluates("fig2-caption")
+@construction("our Fig. 2 was drawn to the caption")
+def _caption2(src: Sources) -> Entry:
+    f = src.facts("fig2_traces_verdict")
+    n = f["fail_episodes_checked"]
+    return Entry(f"our Fig. 2 draws windows of real training episodes; {num(n)} fail episodes of them checked against "
+                 f"eqs. (4)-(5) (l = {f['l_values']}); the paper's pattern {f['paper_pattern']} occurs in "
+                 f"{share(f['context_qnof_with_pattern'], f['context_seeds'])} seeds under #4, "
+                 f"{share(f['context_default_with_pattern'], f['context_seeds'])} under the default readings",
+                 AGREES if n > 0 else DIFFERS, "the paper's figure is lost; the pattern is fig2-trace-pattern")
+
+
+@evaluates("fig4-caption")
+@construction("our Fig. 4 was drawn to the caption")
+def _caption4(src: Sources) -> Entry:
+    head = src.table("fig4_learning_curve_headline")
+    f = src.facts("fig4_learning_curve_verdict")
+    ql, aql = _row_by(head, "reading", "ql"), _row_by(head, "reading", "aql")
+    return Entry(f"our Fig. 4: the greedy length after each episode over {num(f['seeds'])} seeds, Q-learning "
+                 f"({ql['seeds converged']} converge) against the accelerated algorithm ({aql['seeds converged']} "
+                 "under the default readings)", AGREES, "the comparison it shows is aql-faster-iv-b")
+
+
+@evaluates("grid-world-purpose")
+@construction("the rewards were coded as the paper's: +100 into a goal, -100 into a fail state, 0 otherwise")
+def _purpose(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    g = src.facts("fig6_optimal_path_verdict")
+    table = _readings(src)
+    default = src.reading_named("readings_reconstruction")
+    gamma = f["config|gamma"]
+    value = f[f"gamma|{gamma:g}|value_at_start"]
+    n = g["shortest"]
+    ok = abs(value - 100 * gamma ** (n - 1)) < rule("exact_gap") * 100
+    rows = {a: _row(table, default, a) for a in ("ql", "aql")}
+    return Entry(f"Q*(S) = {num(value, 4)} = 100 x {num(gamma)}^({num(n)} - 1) for the reconstruction's shortest "
+                 f"fail-free path of {num(n)} actions: the largest return is the shortest path's; runs ending on it "
+                 f"(default readings): Q-learning {share(rows['ql']['at_optimum'], rows['ql']['runs'])}, accelerated "
+                 f"{share(rows['aql']['at_optimum'], rows['aql']['runs'])}", AGREES if ok else DIFFERS,
+                 "a statement of the task; how often each algorithm achieves it is aql-final-length-33 and "
+                 "qt-converges-in-500-episodes")
+
+
+@evaluates("rl-maximize-long-term")
+def _long_term(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    many = rule("many_updates")
+    worlds, parts = [], []
+    for m in _study_maps(f):
+        k = f"theorem|{m}"
+        ok, n = f[f"{k}|at_q_star_{many:g}"], f[f"{k}|pairs_{many:g}"]
+        worlds.append((m, n > 0 and ok >= rule("theorem_share") * n))
+        parts.append(f"{m} {share(ok, n)}")
+    return Entry(f"pairs updated at least {num(many)} times whose QN sits at Q* after {num(f['theorem|episodes'])} "
+                 f"episodes of Q-learning (so the greedy action there is the one of largest discounted return): "
+                 + ", ".join(parts), over(worlds), split_note(worlds) or
+                 "Q-learning discovers the optimal action wherever it has learned long enough")
 
 
 # --- the notebook's verdict ---------------------------------------------------------------------------
