@@ -97,6 +97,7 @@ def measured(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("measured")
     config = aql.Config()
     specs = ledger.study_specs(3, 2008, 2)
+    specs["start"] = ledger.start_specs(2, 2008)
     tables = {name: run_sweep(spec, folder / "store" / name, jobs=1).table(episodes=True)
               for name, spec in specs.items()}
     f = Facts()
@@ -113,6 +114,11 @@ def measured(tmp_path_factory) -> Path:
     ledger.table_run_facts(kept, worlds, config.tau_min, f)
     grid = aql.load_map()
     ledger.setup_facts(config, grid, build_world(grid), kept[(ledger.RECONSTRUCTION, "ql")][0], f)
+    ledger.start_facts(tables["start"], tables["main"], f)
+    ledger.theorem_facts(ledger.study_sources(), config, f, episodes=300, seeds=1)
+    ledger.gamma_facts(build_world(grid), facts=f)
+    ledger.on_policy_facts(build_world(grid), config.gamma, facts=f)
+    ledger.c_facts(f, sizes=(8, 10), values=(1, 3), episodes=200, seeds=2)
     curves = ledger.episode_curves(tables["main"])
     write(folder / "data", {"claims_measured": f.table()})
     curves.to_csv(folder / "curves.csv", index=False)
@@ -341,9 +347,14 @@ def test_the_paper_s_single_run_against_our_medians(tmp_path):
 
 def test_reward_above_every_path_of_its_length_differs(tmp_path):
     f = facts(reward_ql_paper=975.7, reward_ql_length=35.0, reward_ql_formula=974.97, reward_ql_qn_max=974.97,
-              reward_ql_qn_median=974.97, reward_ql_seeds=289.0, reward_ql_n_fit=35.28)
-    entry = ledger.entry("ql-total-reward-975-7", Sources(write(tmp_path, {"fig4_learning_curve_verdict": f})))
-    assert entry.verdict == DIFFERS and "0.73 above" in entry.note
+              reward_ql_qn_median=974.97, reward_ql_seeds=289.0, reward_ql_n_fit=35.28, seeds=1000)
+    values = {"study_maps": "m1", "study_seeds": 2, "m1|ql|reward|runs_at_length": 2}
+    for name in ledger.REWARD_READINGS:
+        for what, value in (("nearest", 974.97), ("min", 970.0), ("max", 974.97)):
+            values[f"m1|ql|reward|{name}|{what}"] = value
+    folder = write(tmp_path, {"fig4_learning_curve_verdict": f, "claims_measured": facts(**values)})
+    entry = ledger.entry("ql-total-reward-975-7", Sources(folder))
+    assert entry.verdict == DIFFERS and "0.73 from it" in entry.note
 
 
 def test_setup_numbers_come_from_the_quote_and_the_config(tmp_path):

@@ -37,6 +37,7 @@ The verdicts:
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 import re
@@ -56,7 +57,7 @@ VERDICTS = (AGREES, DIFFERS, UNTESTABLE, DEPENDS)
 # 90% interval: under the prior, given Q-learning's numbers, given both algorithms' numbers.
 WORLD_COLUMNS = tuple(f"p_holds_{w}{end}" for w in ("prior", "given_ql", "joint") for end in ("", "_low", "_high"))
 LEDGER_COLUMNS = ("id", "section", "quote", "kind", "scope", "readings", "ours", "verdict",
-                  "note", "predicate", *WORLD_COLUMNS, "notebook", "source")
+                  "by_construction", "note", "predicate", *WORLD_COLUMNS, "notebook", "source")
 
 # Every threshold a verdict uses: name -> (value, what it decides). The notebook writes them to
 # data/claims_rules.csv, so a number a note quotes from here is in data/ too.
@@ -65,7 +66,11 @@ RULES = {
                               "our median counts as matching it (the inference's tolerance)"),
     "final_tolerance": (0, "actions either side of the paper's final path length (exact, as the inference)"),
     "reward_tolerance": (2.5, "either side of the paper's 'total received reward' (the inference's tolerance)"),
+    "reward_precision": (0.05, "half a unit of the last digit the paper prints for its 'total received reward' "
+                         "(975.7, 971.3): a reading reproduces it if one of our runs gives it to this precision"),
     "early_episodes": (20, "'the early stage of episode': the first this many episodes (the inference's)"),
+    "one_run_share": (0.1, "share of a map's runs that must show a remark the paper makes of its one run for the "
+                      "map to show it (a run like the paper's is no rare accident there)"),
     "always": (0.99, "share of Q-learning's early training episodes that must end in a fail state for "
                "'always fell into one of fail states'"),
     "exploitation": (0.5, "mean Boltzmann probability of the greedy action at tau = tau_min along the final "
@@ -85,6 +90,10 @@ RULES = {
                     "counts as 'almost the same'"),
     "numerous": (50, "episodes: a median convergence episode at least this late counts as 'numerous trials'"),
     "many_updates": (100, "eq. (1) updates (median over seeds) that count as 'visited many times'"),
+    "q_star_tolerance": (0.01, "relative gap |QN - Q*| / |Q*| within which a pair's value counts as at the "
+                         "world's fixed point Q* (Fig. 5's 1%)"),
+    "theorem_share": (0.99, "share of the pairs updated at least many_updates times that must sit at Q* for "
+                      "'converges as pairs are visited many times'"),
     "converged_most": (0.5, "share of seeds in which such a pair must have converged"),
     "settled": (0.9, "share of runs reaching a goal whose QN along the final path sits at its fixed point "
                 "for 'the same values' under a temperature schedule"),
@@ -398,9 +407,27 @@ class Entry(NamedTuple):
     numbers: str
     verdict: str
     note: str = ""
+    by_construction: bool = False
+    """True when the verdict holds by construction: the code or the map was made to satisfy the
+    claim (a setup fact the code fixes, a map drawn to meet it), so the agreement is no evidence;
+    the note says why."""
 
 
 EVALUATORS: dict[str, Callable[["Sources"], Entry]] = {}
+
+
+def construction(why: str):
+    """Mark an evaluator's verdict as holding by construction (:attr:`Entry.by_construction`), with
+    ``why`` added to its note: the code or the map was made to satisfy the claim, so agreement is
+    no evidence about the paper. Apply it under :func:`evaluates`."""
+    def mark(function):
+        @functools.wraps(function)
+        def marked(*args):
+            e = function(*args)
+            note = f"by construction: {why}" + (f"; {e.note}" if e.note else "")
+            return e._replace(by_construction=True, note=note)
+        return marked
+    return mark
 
 
 def evaluates(*ids: str):
@@ -425,8 +452,8 @@ def evaluate(claim: Claim, sources: Sources) -> dict:
     entry = _call(function, claim, sources)
     if entry.verdict not in VERDICTS:
         raise ValueError(f"claim {claim.id!r}: verdict {entry.verdict!r} is not one of {VERDICTS}")
-    return {"ours": entry.numbers, "verdict": entry.verdict, "note": entry.note,
-            "source": " ".join(f"data/{n}.csv" for n in used)}
+    return {"ours": entry.numbers, "verdict": entry.verdict, "by_construction": bool(entry.by_construction),
+            "note": entry.note, "source": " ".join(f"data/{n}.csv" for n in used)}
 
 
 def entry(claim_id: str, sources: Sources) -> Entry:
@@ -541,7 +568,8 @@ def build_ledger(sources: Sources | None = None, on_missing: str = "raise") -> p
         except MissingDataError as error:
             if on_missing == "raise":
                 raise
-            row = {"ours": "", "verdict": "", "note": f"missing: {error.path.name}", "source": "",
+            row = {"ours": "", "verdict": "", "by_construction": False, "note": f"missing: {error.path.name}",
+                   "source": "",
                    "predicate": CLAIM_PREDICATES.get(claim.id, ""), **{c: float("nan") for c in WORLD_COLUMNS}}
         b = base.loc[claim.id]
         rows.append({"id": claim.id, "section": b["section"], "quote": b["quote"], "kind": b["kind"],
@@ -723,7 +751,9 @@ def study_facts(table: pd.DataFrame, c: int, facts=None):
                       f"{what}: share of fail episodes with l = 2c")
                 f.add(f"{key}|m_median", float(np.median(m)) if len(m) else float("nan"),
                       f"{what}: m (pairs in a fail episode), median over fail episodes")
+            reward_facts(f, rows, key, what, VARIANTS[variant][0])
             if variant == "ql":
+                never_visited_facts(f, rows, key, what, early)
                 never_all = np.ones(len(rows), dtype=bool)
                 for column in [c_ for c_ in rows.columns if c_.startswith("updates_")]:
                     _, s, a = column.split("_")
@@ -733,6 +763,73 @@ def study_facts(table: pd.DataFrame, c: int, facts=None):
                           f"{what}: seeds that never update Q({s},{a})")
                 f.add(f"{key}|never_updated_all", int(never_all.sum()),
                       f"{what}: seeds that never update any of the paper's four pairs")
+    return f
+
+
+# The readings of the paper's undefined "total received reward" a reader would try (#13 and the
+# others): name -> what it is. The path readings are taken at the paper's final length.
+REWARD_READINGS = {
+    "qn_path": "the sum of QN along the final greedy path (#13's reading)",
+    "qt_path": "the sum of QT = QN + QF along the final greedy path",
+    "return_from_start": "the discounted return of the final greedy run from S, 100 gamma^(n-1)",
+    "last_episode": "the reward received in the last training episode",
+    "training_total": "the reward received over all training episodes",
+    "training_discounted": "the discounted return of every training episode, summed",
+}
+
+
+def reward_readings(rows: pd.DataFrame) -> dict[str, np.ndarray]:
+    """Per run (rows of the main study, with episode records): each :data:`REWARD_READINGS`; the
+    path readings are NaN for a run whose final greedy run reaches no goal."""
+    goal = (rows["final_greedy_end"] == "goal").to_numpy()
+    n = rows["final_greedy_steps"].to_numpy(dtype=float)
+    gamma = rows["gamma"].to_numpy(dtype=float)
+    outcome = _matrix(rows["episode_outcome"])
+    steps = _matrix(rows["episode_train_steps"]).astype(float)
+    # the reward of an episode: +100 into a goal, -100 into a fail state (it ends the episode, #3's
+    # default), 0 if truncated; received at its last step
+    reward = np.where(outcome == GOAL_CODE, 100.0, np.where(outcome == FAIL_CODE, -100.0, 0.0))
+    return {
+        "qn_path": np.where(goal, rows["final_sum_q_normal"].to_numpy(dtype=float), np.nan),
+        "qt_path": np.where(goal, rows["final_sum_q_total"].to_numpy(dtype=float), np.nan),
+        "return_from_start": np.where(goal, 100.0 * gamma ** (n - 1), np.nan),
+        "last_episode": reward[:, -1],
+        "training_total": reward.sum(axis=1),
+        "training_discounted": (reward * gamma[:, None] ** (steps - 1)).sum(axis=1),
+    }
+
+
+def reward_facts(f, rows: pd.DataFrame, key: str, what: str, algorithm: str):
+    """For each reading of the "total received reward" (:data:`REWARD_READINGS`): the value of the
+    runs nearest the paper's number for ``algorithm``, its distance, and the range over runs (the
+    path readings over the runs whose final path has the paper's length)."""
+    from .convergence import PAPER
+
+    target, length = PAPER[algorithm]["total_reward"], PAPER[algorithm]["final_greedy_steps"]
+    at_length = (rows["final_greedy_end"] == "goal").to_numpy() & (rows["final_greedy_steps"] == length).to_numpy()
+    f.add(f"{key}|reward|runs_at_length", int(at_length.sum()),
+          f"{what}: runs whose final greedy path has the paper's {length} actions")
+    for name, values in reward_readings(rows).items():
+        path = name in ("qn_path", "qt_path", "return_from_start")
+        v = values[at_length] if path else values
+        v = v[~np.isnan(v)]
+        label = f"{what}: {REWARD_READINGS[name]}" + (f" (runs at {length} actions)" if path else "")
+        nearest = float(v[np.argmin(np.abs(v - target))]) if len(v) else float("nan")
+        f.add(f"{key}|reward|{name}|nearest", nearest, f"{label}: the run's value nearest the paper's {target:g}")
+        f.add(f"{key}|reward|{name}|min", float(v.min()) if len(v) else float("nan"), f"{label}: smallest")
+        f.add(f"{key}|reward|{name}|max", float(v.max()) if len(v) else float("nan"), f"{label}: largest")
+    return f
+
+
+def never_visited_facts(f, rows: pd.DataFrame, key: str, what: str, early: int):
+    """Q-learning's runs in which none of the paper's four pairs is updated by eq. (1) in the first
+    ``early`` episodes (the inference's 'early' reading; the literal one, never in the whole run, is
+    ``never_updated_all``)."""
+    columns = [c_ for c_ in rows.columns if c_.startswith("first_update_")]
+    first = rows[columns].to_numpy(dtype=float)
+    none_early = np.all(np.isnan(first) | (first > early), axis=1)
+    f.add(f"{key}|never_updated_early_all", int(none_early.sum()),
+          f"{what}: runs that update none of the paper's four pairs in episodes 1-{early}")
     return f
 
 
@@ -850,6 +947,186 @@ def schedule_facts(schedules: pd.DataFrame, main: pd.DataFrame, facts=None):
         settled = np.abs(reached["final_sum_q_normal"].to_numpy() - fixed) <= gap
         f.add(f"{key}|settled", int(settled.sum()),
               f"{what}: of those, runs whose QN along the final path sits at its fixed point")
+    return f
+
+
+# --- beyond the main study: the theorem, the start of the schedule, gamma, c ---------------------
+
+THEOREM = {"episodes": 5000, "tau": 20.0, "seeds": 3}  # long Q-learning runs that visit every pair often
+START_TAUS = (1.0, 10.0, 50.0)  # tau_max of eq. (6) for a start lower than the paper's 200 (floor 1)
+START_SEEDS = 40  # seeds per map and variant of those runs (the main study's first seeds for 200)
+GAMMAS = (0.1, 0.5, 0.9, 0.99)  # discount rates for gamma-horizon (Q* by value iteration)
+C_SIZES = (10, 20, 30)  # map sizes for c-larger-for-large-state-space
+C_VALUES = (1, 3, 6, 10)
+C_RUN = {"episodes": 1000, "seeds": 10}
+
+
+def _within(q, q_star, tolerance):
+    return np.abs(q - q_star) <= tolerance * np.abs(q_star) + 1e-9
+
+
+def theorem_facts(sources, config, facts=None, episodes=THEOREM["episodes"], tau=THEOREM["tau"],
+                  seeds=THEOREM["seeds"], root_seed=2008):
+    """The textbook convergence result, as meant: long Q-learning runs (``episodes`` at a constant
+    ``tau``, so that every reachable pair is taken many times) on each map of ``sources``, QN against
+    Q* of the world (value iteration, :func:`aql.analysis.stochastic.optimal_q`), by how often eq. (1)
+    updated the pair."""
+    import aql
+
+    from ..world.transitions import build_world
+    from .stochastic import optimal_q
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    tolerance = rule("q_star_tolerance")
+    f.add("theorem|episodes", episodes, "long Q-learning runs for the convergence theorem: episodes")
+    f.add("theorem|tau", tau, "their constant temperature")
+    f.add("theorem|seeds", seeds, "their seeds per map")
+    levels = (1, 10, rule("many_updates"))
+    for source in sources:
+        grid = source.grid()
+        world = build_world(grid)
+        q_star = optimal_q(world, config.gamma)
+        counts = {n: [0, 0] for n in levels}
+        worst = 0.0
+        for seed in range(seeds):
+            record = aql.run("ql", seed, config.replace(episodes=episodes, tau_max=tau, tau_min=tau), grid,
+                             root_seed=root_seed)
+            ok = _within(record.q_normal, q_star, tolerance)
+            for n in levels:
+                chosen = world.valid & (record.updates >= n)
+                counts[n][0] += int(chosen.sum())
+                counts[n][1] += int((ok & chosen).sum())
+            many = world.valid & (record.updates >= levels[-1])
+            if many.any():
+                worst = max(worst, float(np.max(np.abs(record.q_normal - q_star)[many])))
+        key, what = f"theorem|{source.name}", f"{source.name}, long Q-learning runs"
+        f.add(f"{key}|valid_pairs", int(world.valid.sum()) * seeds, f"{what}: valid pairs over the runs")
+        for n in levels:
+            f.add(f"{key}|pairs_{n:g}", counts[n][0], f"{what}: pairs updated at least {n:g} times, over the runs")
+            f.add(f"{key}|at_q_star_{n:g}", counts[n][1], f"{what}: of them, QN within {tolerance:g} of |Q*|")
+        f.add(f"{key}|worst_gap_many", worst, f"{what}: largest |QN - Q*| over the pairs updated at least "
+              f"{levels[-1]:g} times")
+    return f
+
+
+def start_specs(n_seeds: int, root_seed: int):
+    """Both algorithms on every map of the study with eq. (6) started lower than the paper's tau_max
+    = 200 (:data:`START_TAUS`, the same fall of 1 per episode to the floor 1), under the default
+    readings and #4."""
+    from ..runs.spec import make_spec
+
+    readings = []
+    for t in START_TAUS:
+        readings.append((f"tau_max {t:g}", {"tau_max": t, "tau_min": 1.0}))
+        readings.append((f"tau_max {t:g}, #4", {"tau_max": t, "tau_min": 1.0, "q_normal_on_fail": True}))
+    return make_spec(study_sources(), ["ql", "aql"], range(n_seeds), root_seed=root_seed, readings=readings,
+                     batch_seeds=50, name="claims_start")
+
+
+def start_facts(start: pd.DataFrame, main: pd.DataFrame, facts=None):
+    """Per map, variant and tau_max (the paper's 200 from the main study's first seeds, the others from
+    :func:`start_specs`): runs, converged, median convergence (a run that never converges later than
+    any) and runs ending on the shortest path."""
+    from .summaries import summarize
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    seeds = int(start["seed"].nunique())
+    base = main[main["seed"] < seeds].copy()
+    table = pd.concat([base, start], ignore_index=True)
+    table["variant"] = np.where(table["algorithm"] == "ql", "ql",
+                                np.where(table["q_normal_on_fail"], "aql_qnof", "aql"))
+    table = table.drop_duplicates(["map", "tau_max", "variant", "seed"])
+    f.add("start|taus", ", ".join(f"{t:g}" for t in sorted(set(table["tau_max"]))),
+          "tau_max of eq. (6) compared (tau falls by 1 per episode to 1)")
+    f.add("start|seeds", seeds, "seeds per map, variant and tau_max")
+    for (map_name, variant, tau_max), rows in table.groupby(["map", "variant", "tau_max"], sort=False):
+        s = summarize(rows, ["map"]).iloc[0]
+        key, what = f"start|{map_name}|{variant}|{tau_max:g}", f"{map_name}, {VARIANT_LABELS[variant]}, tau_max {tau_max:g}"
+        f.add(f"{key}|converged", int(s["converged"]), f"{what}: runs that converge")
+        f.add(f"{key}|convergence_median", float(s["convergence_median"]),
+              f"{what}: median convergence episode, a run that never converges later than any (empty: never)")
+        f.add(f"{key}|at_optimum", int(s["at_optimum"]), f"{what}: runs ending on the shortest path")
+    return f
+
+
+def gamma_facts(world, gammas=GAMMAS, facts=None):
+    """Q* of the reconstruction for each discount rate (value iteration to no change): the value of S,
+    whose goal lies a whole path ahead, beside the +100 of a goal one move ahead."""
+    from .stochastic import optimal_q
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    start = int(world.start)
+    for gamma in gammas:
+        q = optimal_q(world, gamma, tolerance=0.0)
+        f.add(f"gamma|{gamma:g}|value_at_start", float(np.nanmax(q[start])),
+              f"gamma {gamma:g}: max Q* at S (a move into a goal is worth 100)")
+    return f
+
+
+def on_policy_facts(world, gamma=0.9, taus=(1.0, 20.0), facts=None):
+    """What an on-policy learner (SARSA) would converge to instead of Q*: Q^pi of the fixed Boltzmann
+    policy over Q* at each tau (policy evaluation), at S, against Q*(S)."""
+    from ..world.transitions import INTO_FAIL, INTO_GOAL
+    from .stochastic import optimal_q
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    q_star = optimal_q(world, gamma)
+    start = int(world.start)
+    ends = (world.kind[:, :, 0] == INTO_GOAL) | (world.kind[:, :, 0] == INTO_FAIL)
+    reward, nxt = world.reward[:, :, 0], world.next_state[:, :, 0]
+    f.add("onpolicy|q_star_start", float(np.nanmax(q_star[start])), "max Q* at S (gamma 0.9)")
+    for tau in taus:
+        z = np.where(world.valid, q_star / tau, -np.inf)
+        z = z - z.max(axis=1, keepdims=True)
+        pi = np.where(world.valid, np.exp(z), 0.0)
+        pi /= np.where(pi.sum(axis=1, keepdims=True) > 0, pi.sum(axis=1, keepdims=True), 1.0)
+        q = np.zeros_like(reward, dtype=float)
+        for _ in range(100_000):
+            v = (pi * q).sum(axis=1)
+            new = np.where(world.valid, reward + gamma * np.where(ends, 0.0, v[nxt]), 0.0)
+            done = np.max(np.abs(new - q)) < 1e-12
+            q = new
+            if done:
+                break
+        f.add(f"onpolicy|tau_{tau:g}|q_pi_start", float(np.max(np.where(world.valid[start], q[start], -np.inf))),
+              f"max Q^pi at S for the Boltzmann policy over Q* at tau {tau:g} (SARSA's fixed point)")
+    return f
+
+
+def c_facts(facts=None, sizes=C_SIZES, values=C_VALUES, episodes=C_RUN["episodes"], seeds=C_RUN["seeds"],
+            root_seed=2008):
+    """The accelerated algorithm (#4's reading, under which it converges on these maps) on the first
+    'scattered' map of each size (:func:`aql.world.mapgen.generate_map`, only a reachable goal
+    asked), for each c: the median convergence episode over ``seeds`` runs of ``episodes``."""
+    import aql
+
+    from ..runs.records import run_row
+    from ..world import mapgen
+    from .summaries import median_or_never
+    from .verdicts import Facts
+
+    f = facts if facts is not None else Facts()
+    f.add("c_study|episodes", episodes, "c and map size: episodes per run")
+    f.add("c_study|seeds", seeds, "c and map size: seeds per cell")
+    f.add("c_study|sizes", ", ".join(str(n) for n in sizes), "c and map size: map sizes (n x n)")
+    f.add("c_study|values", ", ".join(str(c) for c in values), "c and map size: values of c")
+    for size in sizes:
+        constraints = mapgen.Constraints(height=size, width=size, path_length=None, free_states=(),
+                                         goal_next_to=None)
+        grid = mapgen.generate_map("scattered", 0, 2008, constraints).grid
+        for c in values:
+            config = aql.Config(c=c, episodes=episodes, q_normal_on_fail=True)
+            conv = [run_row(aql.run("aql", s, config, grid, root_seed=root_seed))["convergence_stable"]
+                    for s in range(seeds)]
+            conv = np.array([episodes + 1 if is_nan(x) else x for x in conv], dtype=float)
+            f.add(f"c_study|{size}|{c}|median", median_or_never(conv, episodes),
+                  f"{size} x {size}, c = {c}: median convergence episode (never later than any; empty: never)")
+            f.add(f"c_study|{size}|{c}|converged", int((conv <= episodes).sum()), f"{size} x {size}, c = {c}: runs "
+                  "that converge")
     return f
 
 
@@ -1021,21 +1298,15 @@ def _not_testable(why: str):
 
 
 for _id in ("rl-td-watkins", "rl-applications", "ql-used-model-free-easy", "human-feedback-ql",
-            "aql-novel-intro", "two-mode-separates-episodes", "two-mode-psychology", "epsilon-greedy-decay",
+            "aql-novel-intro", "two-mode-separates-episodes", "two-mode-lineage", "two-mode-psychology", "epsilon-greedy-decay",
             "aql-novel-conclusion", "ql-many-iterations-real"):
     evaluates(_id)(_not_testable(""))
 evaluates("sa-q-learning")(_not_testable(
     "no implementation of SA-Q-learning here to run on the same map"))
 evaluates("two-mode-huge-memory")(_not_testable(
     "no implementation of two-mode Q-learning [9] here to compare memory and time with"))
-evaluates("ql-off-policy")(_not_testable(
-    "no SARSA, temporal-difference or actor-critic learner here to compare with"))
-evaluates("gamma-horizon")(_not_testable(
-    "every run here uses the paper's gamma = 0.9; no study varies it"))
 evaluates("qf-temporary-other-schemes")(_not_testable(
     "no eligibility-trace or function-approximation variant carrying QF here"))
-evaluates("c-larger-for-large-state-space")(_not_testable(
-    "no study varies c, and every map here is 20 x 20 (the text fixes the size)"))
 
 
 # --- the readings of the reconstruction (data/readings.csv) ---------------------------------------
@@ -1110,26 +1381,28 @@ def _reading_split(src: Sources, options: dict, algorithms, factor: str | None, 
                  "under both readings")
 
 
-@evaluates("aql-extends-ql")
-def _extends(src: Sources) -> Entry:
-    f = src.facts("claims_measured")
-    same, n = f["nofail|default|identical"], f["nofail|default|seeds"]
-    numbers = (f"on the reconstruction without its fail cells, both algorithms' records are identical in "
-               f"{share(same, n)} seeds (default readings)")
-    return Entry(numbers, AGREES if same == n else DIFFERS,
-                 "what the accelerated algorithm adds acts only through failures")
-
-
-@evaluates("aql-same-without-fails")
-def _same_without_fails(src: Sources) -> Entry:
+def _no_fail_judgement(src: Sources):
+    """One judgement for the claims that read the runs on the map without fail cells
+    (aql-extends-ql, aql-same-without-fails, aql-only-fail-envs): the worlds of #9 and whether the
+    records are identical seed by seed in each, the numbers, the verdict and the note they share."""
     f = src.facts("claims_measured")
     same, n = f["nofail|default|identical"], f["nofail|default|seeds"]
     same9, n9 = f["nofail|r9|identical"], f["nofail|r9|seeds"]
-    numbers = (f"no fail cells: records identical in {share(same, n)} seeds under the default readings; "
-               f"under #9's alternative ({R9}) in {share(same9, n9)} "
-               f"({num(f['nofail|r9|fail_episodes'])} accelerated episodes end as failures and are blamed)")
+    numbers = (f"on the reconstruction without its fail cells, both algorithms' records are identical in "
+               f"{share(same, n)} seeds under the default readings; under #9's alternative ({R9}) in "
+               f"{share(same9, n9)} ({num(f['nofail|r9|fail_episodes'])} accelerated episodes end as failures "
+               "and are blamed)")
     worlds = [("#9's default", same == n), ("#9's alternative", same9 == n9)]
-    return Entry(numbers, over(worlds), split_note(worlds))
+    verdict = over(worlds)
+    note = ("without fail states the accelerated algorithm adds nothing of its own only while no other failure "
+            "is counted; " + (split_note(worlds) or ("under both readings of #9" if verdict == AGREES
+                                                     else "under neither reading of #9")))
+    return numbers, verdict, note
+
+
+@evaluates("aql-extends-ql", "aql-same-without-fails", "aql-only-fail-envs")
+def _without_fails(src: Sources) -> Entry:
+    return Entry(*_no_fail_judgement(src))
 
 
 @evaluates("qn-conventional-abstract")
@@ -1393,25 +1666,30 @@ def _tradeoff(src: Sources) -> Entry:
 
 @evaluates("tau-high-then-low")
 def _high_then_low(src: Sources) -> Entry:
-    f, names = _schedules(src)
+    """Start high then decrease (eq. (6) from tau_max = 200) against starting low (the same fall from a
+    lower tau_max, or tau = 1 throughout), on every map of the study, each variant: 'performance'
+    read as the paper's, the convergence episode."""
+    f = src.facts("claims_measured")
+    taus = [float(t) for t in str(f["start|taus"]).split(",")]
+    high, lows = max(taus), [t for t in taus if t < max(taus)]
     worlds, parts = [], []
-    for variant in ("ql", "aql", "aql_qnof"):
-        base = _schedule_convergence(f, SCHEDULE_DEFAULT, variant)
-        others = [n for n in names if n != SCHEDULE_DEFAULT]
-        best = all(_faster(base, _schedule_convergence(f, n, variant)) for n in others)
-        if not (is_nan(base) and all(is_nan(_schedule_convergence(f, n, variant)) for n in others)):
-            worlds.append((VARIANT_LABELS[variant], best))
-        parts.append(f"{VARIANT_LABELS[variant]}: " + ", ".join(
-            f"{n} {episode(_schedule_convergence(f, n, variant))} "
-            f"({share(f[f'schedule|{n}|{variant}|converged'], f[f'schedule|{n}|{variant}|runs'])})"
-            for n in names))
-    numbers = "median convergence episode on the reconstruction (runs converging): " + "; ".join(parts) + "."
-    none = [VARIANT_LABELS[v] for v in ("ql", "aql", "aql_qnof")
-            if all(is_nan(_schedule_convergence(f, n, v)) for n in names)]
-    note = split_note(worlds) or ("the decreasing schedule converges first for each" if all(h for _, h in worlds)
-                                  else "a constant temperature converges first for each")
-    if none:
-        note += f"; {listing(none)} converges under no schedule"
+    for m in _study_maps(f):
+        cells = []
+        for v in VARIANTS:
+            med = {t: f[f"start|{m}|{v}|{t:g}|convergence_median"] for t in taus}
+            if all(is_nan(x) for x in med.values()):
+                cells.append(f"{SHORT[v]} never under any")
+                continue
+            worlds.append(((m, SHORT[v]), all(_faster(med[high], med[t]) for t in lows)))
+            cells.append(f"{SHORT[v]} " + " / ".join(episode(med[t]) for t in taus))
+        parts.append(f"{m}: " + ", ".join(cells))
+    numbers = (f"median convergence episode ({num(f['start|seeds'])} seeds; a run that never converges later than any), "
+               f"tau_max = {' / '.join(f'{t:g}' for t in taus)} with tau falling by 1 per episode to 1 (Q-learning, "
+               "accelerated default, #4): " + "; ".join(parts) + ".")
+    held = [label for label, h in worlds if h]
+    note = (f"'start at high value': tau_max = {high:g} converges before every lower start; it does in "
+            f"{len(held)} of {len(worlds)} (map, algorithm) cells where some start converges"
+            + (f" ({_grouped(held)})" if held and len(held) < len(worlds) else ""))
     return Entry(numbers, over(worlds), note)
 
 
@@ -1425,6 +1703,7 @@ def _tables_carried_out(src: Sources):
 
 
 @evaluates("aql-separate-fail-value")
+@construction("the code was written from Table II")
 def _separate(src: Sources) -> Entry:
     found, n = _tables_carried_out(src)
     f = src.facts("table1_2_algorithms_verdict")
@@ -1435,6 +1714,7 @@ def _separate(src: Sources) -> Entry:
 
 
 @evaluates("action-uses-success-and-fail")
+@construction("the code was written from eqs. (2)-(3)")
 def _uses_both(src: Sources) -> Entry:
     found, n = _tables_carried_out(src)
     f = src.facts("table1_2_algorithms_verdict")
@@ -1446,6 +1726,7 @@ def _uses_both(src: Sources) -> Entry:
 
 
 @evaluates("aql-modifies-exploration-iii", "boltzmann-controls-qf", "aql-modifies-exploration-v")
+@construction("the code was written from eqs. (2)-(3)")
 def _modifies(src: Sources, claim: Claim) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     gap, keep = f["eq2_ratio_gap"], f["one_minus_pmax"]
@@ -1460,6 +1741,7 @@ def _modifies(src: Sources, claim: Claim) -> Entry:
 
 
 @evaluates("negative-reward-lowers-choice")
+@construction("the Boltzmann rule was coded as printed")
 def _negative_reward(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     hi, lo = f["ql_weight_tau_max"], f["ql_weight_tau_min"]
@@ -1470,6 +1752,7 @@ def _negative_reward(src: Sources) -> Entry:
 
 
 @evaluates("ql-fail-q-decreases")
+@construction("eq. (1) was coded as printed")
 def _fail_q_decreases(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     g = src.facts("fig5_q_values_verdict")
@@ -1482,6 +1765,7 @@ def _fail_q_decreases(src: Sources) -> Entry:
 
 
 @evaluates("ql-model-free")
+@construction("eq. (1) was coded from the paper's formula, which reads no model")
 def _model_free(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     arguments = str(f["eq1|arguments"])
@@ -1514,6 +1798,7 @@ def _memory_2c(src: Sources, claim: Claim) -> Entry:
 
 
 @evaluates("trace-length-max-2c")
+@construction("eq. (4) was coded as printed")
 def _max_2c(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     c, l = f["c"], f["max_l"]
@@ -1560,6 +1845,7 @@ def _blame_range(src: Sources) -> Entry:
 
 
 @evaluates("pmax-on-move-into-fail")
+@construction("eq. (5) was coded as printed")
 def _pmax_last(src: Sources) -> Entry:
     t, f = _eq5(src)
     last = t[t["offset"] == 0]
@@ -1572,6 +1858,7 @@ def _pmax_last(src: Sources) -> Entry:
 
 
 @evaluates("pmax-below-one")
+@construction("aql.Config's p_max was set to the paper's 0.9")
 def _pmax_below(src: Sources) -> Entry:
     f = src.facts("table1_2_algorithms_verdict")
     p = f["p_max"]
@@ -1581,6 +1868,7 @@ def _pmax_below(src: Sources) -> Entry:
 
 
 @evaluates("qf-always-negative")
+@construction("eqs. (2) and (5) were coded as printed")
 def _qf_negative(src: Sources) -> Entry:
     t, f = _eq5(src)
     lo, hi = float(t["p_fail"].min()), float(t["p_fail"].max())
@@ -1678,15 +1966,13 @@ def _fell_early(src: Sources) -> Entry:
 def _exploitation(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     r = RECONSTRUCTION
-    worlds, parts = [], []
+    cells = _boltzmann_at_floor(f, list(VARIANTS))
+    worlds = [(label, mean >= rule("exploitation")) for label, mean, _, paths, _ in cells if paths > 0]
+    parts = []
     for map_name in _study_maps(f):
-        for variant in VARIANTS:
-            p = f[f"{map_name}|{variant}|p_greedy_mean_median"]
-            if f[f"{map_name}|{variant}|paths"] > 0:
-                worlds.append(((map_name, SHORT[variant]), p >= rule("exploitation")))
         parts.append(f"{map_name}: " + ", ".join(
-            f"{VARIANT_LABELS[v]} {num(f[f'{map_name}|{v}|p_greedy_mean_median'], 2)} "
-            f"({share(f[f'{map_name}|{v}|paths'], f[f'{map_name}|{v}|table_runs'])} paths)" for v in VARIANTS))
+            f"{VARIANT_LABELS[v]} {num(mean, 2)} ({share(paths, runs)} paths)"
+            for (m, short), mean, _, paths, runs in cells for v in VARIANTS if m == map_name and SHORT[v] == short))
     numbers = (f"tau reaches {num(f['config|tau_min'])} at episode {num(f['tau|first_at_min'])} and stays there; "
                f"share of training episodes failing, 1-200 against 201-500, reconstruction: Q-learning "
                f"{pct(f[f'{r}|ql|fail_share_1_200'])} / {pct(f[f'{r}|ql|fail_share_201_end'])} (last failure median "
@@ -1694,8 +1980,10 @@ def _exploitation(src: Sources) -> Entry:
                f"{pct(f[f'{r}|aql|fail_share_201_end'])}, #4 {pct(f[f'{r}|aql_qnof|fail_share_1_200'])} / "
                f"{pct(f[f'{r}|aql_qnof|fail_share_201_end'])}. Mean Boltzmann probability of the greedy action at "
                f"tau = {num(f['config|tau_min'])} along the final greedy path (median over runs): " + "; ".join(parts) + ".")
-    no_path = [(m, SHORT[v]) for m in _study_maps(f) for v in VARIANTS if f[f"{m}|{v}|paths"] == 0]
-    note = (f"'exploitation': that probability at least {num(rule('exploitation'))}; "
+    no_path = [label for label, _, _, paths, _ in cells if paths == 0]
+    note = (f"'exploitation': that probability at least {num(rule('exploitation'))} (the greedy action more likely than "
+            "all others together; the stricter 'only the action with the maximum Q value' is ql-greedy-at-convergence, "
+            "on the same data); "
             + (split_note(worlds) or ("so in every (map, algorithm) cell with a final path"
                                       if all(h for _, h in worlds) else
                                       "below it in every (map, algorithm) cell with a final path")))
@@ -1705,21 +1993,41 @@ def _exploitation(src: Sources) -> Entry:
     return Entry(numbers, over(worlds), note)
 
 
+def _boltzmann_at_floor(f: FactTable, variants):
+    """One reading of the final greedy paths for exploitation-after-200 and ql-greedy-at-convergence:
+    per (map, variant) with a final path, the Boltzmann probability of the greedy action at tau =
+    tau_min along it: (label, mean over the path, share of the path's states where it is at least
+    only_max, paths, runs kept), medians over the runs."""
+    cells = []
+    for map_name in _study_maps(f):
+        for variant in variants:
+            key = f"{map_name}|{variant}"
+            cells.append(((map_name, SHORT[variant]), f[f"{key}|p_greedy_mean_median"],
+                          f[f"{key}|p_greedy_only_share_median"], f[f"{key}|paths"], f[f"{key}|table_runs"]))
+    return cells
+
+
 @evaluates("ql-greedy-at-convergence")
 def _only_max(src: Sources) -> Entry:
     f = src.facts("claims_measured")
-    worlds, parts = [], []
-    for map_name in _study_maps(f):
-        key = f"{map_name}|ql"
-        s = f[f"{key}|p_greedy_only_share_median"]
-        worlds.append((map_name, not is_nan(s) and s >= rule("only_max_share")))
-        parts.append(f"{map_name}: {pct(s)} of the path's states (at S: {num(f[f'{key}|p_greedy_start_median'], 2)})")
+    cells = [c for c in _boltzmann_at_floor(f, ["ql"]) if c[3] > 0]
+    boltzmann = [(label, not is_nan(only) and only >= rule("only_max_share")) for label, _, only, _, _ in cells]
+    parts = [f"{label[0]}: {pct(only)} of the path's states (mean probability {num(mean, 2)})"
+             for label, mean, only, _, _ in cells]
     numbers = (f"Q-learning after 500 episodes, tau = {num(f['config|tau_min'])}: share of the final greedy path's states "
                f"where the Boltzmann choice takes the greedy action with probability at least {num(rule('only_max'))} "
-               "(median over runs): " + "; ".join(parts) + ".")
-    return Entry(numbers, over(worlds), "far from the goal the converged values of two moves differ by less than "
-                 "tau, so Boltzmann at tau = 1 still picks a non-greedy move often" if not all(h for _, h in worlds)
-                 else "")
+               "(median over runs): " + "; ".join(parts) + ". The greedy run after each episode (randomness removed, "
+               "Section IV-B) takes the action of largest Q at every state by definition.")
+    worlds = [("'selects' as the greedy run", True),
+              ("'selects' as the Boltzmann choice at tau_min", all(h for _, h in boltzmann))]
+    held = [label[0] for label, h in boltzmann if h]
+    shares = [only for _, _, only, _, _ in cells]
+    note = (f"the same data as exploitation-after-200, where the greedy action is more likely than all others together "
+            f"(mean probability at least {num(rule('exploitation'))}); 'only' it (probability at least "
+            f"{num(rule('only_max'))} at {pct(rule('only_max_share'))} of the path's states) holds on "
+            f"{len(held)} of {len(cells)} maps (shares {pct(min(shares))} to {pct(max(shares))}); "
+            + split_note(worlds))
+    return Entry(numbers, over(worlds), note)
 
 
 # --- the cost ----------------------------------------------------------------------------------------
@@ -1774,48 +2082,102 @@ def _not_every_step(src: Sources) -> Entry:
 
 @evaluates("ql-converges-with-visits-intro", "ql-converges-with-visits-ii")
 def _visits(src: Sources) -> Entry:
+    """The textbook result, tested as meant: long runs in which every reachable pair is taken many
+    times, QN against the world's fixed point Q*; the paper's 500 episodes beside it."""
+    f = src.facts("claims_measured")
     t = src.table("fig5_q_values_never_updated")
+    many, share_needed = rule("many_updates"), rule("theorem_share")
+    worlds, parts = [], []
+    for m in _study_maps(f):
+        k = f"theorem|{m}"
+        n1, n_many, ok = f[f"{k}|pairs_1"], f[f"{k}|pairs_{many:g}"], f[f"{k}|at_q_star_{many:g}"]
+        worlds.append((m, n_many > 0 and ok / n_many >= share_needed))
+        parts.append(f"{m}: {share(ok, n_many)} pairs updated at least {num(many)} times at Q* (of "
+                     f"{share(f[f'{k}|at_q_star_1'], n1)} updated at all), largest gap {num(f[f'{k}|worst_gap_many'], 2)}")
     ql = t[t["variant"] == "ql"]
-    many = ql[ql["final_updates_median"] >= rule("many_updates")]
-    worlds = [(r.pair, r.seeds_converged / r.seeds >= rule("converged_most")) for r in many.itertuples()]
-    numbers = ("Q-learning after 500 episodes, tracked pairs (median eq. (1) updates; seeds within 1% of the optimal "
-               "value to the end): " + "; ".join(f"{r.pair} {num(r.final_updates_median)} updates, "
-                                                 f"{share(r.seeds_converged, r.seeds)} converged"
-                                                 for r in ql.itertuples()) + ".")
-    note = (f"'visited many times': at least {num(rule('many_updates'))} updates; "
-            + ("every such pair converged in most seeds" if all(h for _, h in worlds) else
-               f"of those, {listing([p for p, h in worlds if not h])} converged in fewer than half the seeds: "
-               "many visits to a pair are not enough while the pairs after it on the way to a goal have not converged"))
-    return Entry(numbers, AGREES if all(h for _, h in worlds) else DIFFERS, note)
+    short = [r.pair for r in ql.itertuples() if r.final_updates_median >= many and 2 * r.seeds_converged <= r.seeds]
+    numbers = (f"Q-learning, {num(f['theorem|seeds'])} runs of {num(f['theorem|episodes'])} episodes at constant tau "
+               f"{num(f['theorem|tau'])} per map, QN within {pct(rule('q_star_tolerance'))} of Q* (value iteration): "
+               + "; ".join(parts) + f". In the paper's 500 episodes (Fig. 5, {num(ql['seeds'].iloc[0])} seeds), "
+               + (f"{listing(short)} take at least {num(many)} updates (median) and settle in at most half the seeds"
+                  if short else f"every tracked pair with at least {num(many)} updates settles in most seeds"))
+    note = (f"'visited many times': at least {num(many)} eq. (1) updates; the pair at Q* in at least "
+            f"{pct(share_needed)} of cases on a map; " + (split_note(worlds) or ("on every map" if all(h for _, h in worlds)
+                                                                                   else "on no map")))
+    if short:
+        note += ("; within the paper's 500 episodes those pairs do not settle though taken often: the theorem asks "
+                 "every pair to be visited many times, which long runs give")
+    return Entry(numbers, over(worlds), note)
+
+
+NEVER = math.inf  # a median convergence episode beyond the last episode: later than any
+
+
+def _all_seed_median(seeds: int, converged: int, converged_median) -> tuple[float, float]:
+    """Bounds on the median settle episode over *every* seed, a seed that never settles counting as
+    later than any (:mod:`aql.analysis.summaries`), from the count that settle and their median:
+    exact when all settle (the converged median) or at most half do (never); otherwise at least the
+    converged median and at most never."""
+    if converged == seeds and not is_nan(converged_median):
+        return float(converged_median), float(converged_median)
+    if 2 * converged <= seeds or is_nan(converged_median):
+        return NEVER, NEVER
+    return float(converged_median), NEVER
 
 
 def _pair_comparison(src: Sources):
-    f = src.facts("fig5_q_values_verdict")
-    pairs = [k[len("ql_converged_from_"):] for k in f.keys() if k.startswith("ql_converged_from_")]
+    """Per tracked pair, Q-learning's and each accelerated variant's all-seed median settle episode
+    (bounds, :func:`_all_seed_median`) from data/fig5_q_values_never_updated.csv; per variant
+    (earlier, compared, undecided): the pairs where it settles earlier, the pairs where at least one
+    of the two settles in most seeds, and those whose bounds overlap."""
+    t = src.table("fig5_q_values_never_updated")
+    bounds = {(r.variant, r.pair): _all_seed_median(r.seeds, r.seeds_converged, r.converged_from_median_episode)
+              for r in t.itertuples()}
+    pairs = list(dict.fromkeys(t.loc[t["variant"] == "ql", "pair"]))
     counts = {}
-    for variant, prefix in (("aql", "aql"), ("aql_qnof", "aql_qnof")):
-        earlier, compared = 0, 0
+    for variant in ("aql", "aql_qnof"):
+        earlier = compared = undecided = 0
         for p in pairs:
-            q = f.get(f"ql_converged_from_{p}")
-            a = f.get(f"{prefix}_converged_from_{p}")
-            if is_nan(q) and is_nan(a):
-                continue
+            q, a = bounds[("ql", p)], bounds[(variant, p)]
+            if q[0] == NEVER and a[0] == NEVER:
+                continue  # neither settles in most seeds
             compared += 1
-            earlier += _faster(a, q)
-        counts[variant] = (earlier, compared)
-    return f, pairs, counts
+            if a[1] < q[0]:
+                earlier += 1
+            elif not a[0] >= q[1]:
+                undecided += 1
+        counts[variant] = (earlier, compared, undecided)
+    return bounds, pairs, counts
+
+
+def _bound_text(b) -> str:
+    lo, hi = b
+    return "never" if lo == NEVER else (f"{lo:.0f}" if lo == hi else f"{lo:.0f} or later")
 
 
 @evaluates("aql-q-convergence-improved", "aql-q-converges-fewer-episodes")
 def _q_earlier(src: Sources) -> Entry:
-    f, pairs, counts = _pair_comparison(src)
-    numbers = (f"tracked pairs whose QN converges (to within {num(f['tolerance_percent'])}% of the optimal value, "
-               f"median episode from which it stays there) earlier for the accelerated algorithm than for Q-learning: "
-               f"{share(*counts['aql'])} under the default readings, {share(*counts['aql_qnof'])} with QN updated on "
-               f"fail moves (#4); e.g. Q(394,1): Q-learning {episode(f['ql_converged_from_Q(394,1)'])}, accelerated "
-               f"{episode(f.get('aql_converged_from_Q(394,1)'))} / {episode(f.get('aql_qnof_converged_from_Q(394,1)'))}")
-    worlds = [(VARIANTS[v][1], e * 2 > n) for v, (e, n) in counts.items()]
-    return Entry(numbers, over(worlds), "'fewer episodes': earlier on most tracked pairs; " + (split_note(worlds) or ""))
+    bounds, pairs, counts = _pair_comparison(src)
+    g = src.facts("fig5_q_values_verdict")
+    neither = [p for p in pairs if bounds[("ql", p)][0] == NEVER and bounds[("aql", p)][0] == NEVER
+               and bounds[("aql_qnof", p)][0] == NEVER]
+    numbers = (f"median episode from which each tracked pair's QN stays within {num(g['tolerance_percent'])}% of its "
+               f"optimal value, over all {num(g['seeds'])} seeds, a seed that never settles counting as later than "
+               "any (Q-learning / accelerated, default readings / #4): "
+               + "; ".join(f"{p} {_bound_text(bounds[('ql', p)])} / {_bound_text(bounds[('aql', p)])} / "
+                           f"{_bound_text(bounds[('aql_qnof', p)])}" for p in pairs)
+               + f". Earlier for the accelerated algorithm on {share(*counts['aql'][:2])} of the pairs that settle in "
+               f"most seeds under either algorithm (default readings), {share(*counts['aql_qnof'][:2])} with QN updated "
+               "on fail moves (#4)")
+    worlds = [(VARIANTS[v][1], e * 2 > n) for v, (e, n, _) in counts.items()]
+    note = ("'fewer episodes': earlier on most tracked pairs that settle in most seeds; "
+            + (split_note(worlds) or ("under both readings" if all(h for _, h in worlds) else "under neither reading")))
+    if neither:
+        note += f"; {listing(neither)} settle in at most half the seeds under every variant, so they are not compared"
+    undecided = {VARIANTS[v][1]: u for v, (_, _, u) in counts.items() if u}
+    if undecided:
+        note += "; undecided from the medians alone: " + ", ".join(f"{k} {v}" for k, v in undecided.items())
+    return Entry(numbers, over(worlds), note)
 
 
 @evaluates("fig5-caption-convergence")
@@ -1862,26 +2224,31 @@ def _qt_500(src: Sources) -> Entry:
 
 @evaluates("ql-never-visited-pairs")
 def _never_visited(src: Sources) -> Entry:
-    g = src.facts("fig5_q_values_verdict")
-    m = src.facts("fig3_map_verdict")
+    """A remark about the paper's one run, so judged run by run: on each map, the share of Q-learning's
+    runs that show it, under the inference's 'early' reading (none of the four pairs updated in the
+    first E episodes: the next sentence places the remark in the early stage, and Fig. 5 plots these
+    values converging) and under the literal one (never in the whole run)."""
     f = src.facts("claims_measured")
     maps = src.table("map_ensemble_maps")
-    pairs = ["Q(394,1)", "Q(394,2)", "Q(191,4)", "Q(67,1)"]
-    rec = ", ".join(f"{p} {num(g[f'ql_never_updated_{p}'])}" for p in pairs)
-    worlds = [("the reconstruction", all(g[f"ql_never_updated_{p}"] * 2 > g["seeds"] for p in pairs))]
-    generated = []
-    for map_name in _study_maps(f)[1:]:
-        never = f[f"{map_name}|ql|never_updated_all"]
+    early, floor = rule("early_episodes"), rule("one_run_share")
+    worlds, parts = [], []
+    for map_name in _study_maps(f):
         runs = f[f"{map_name}|ql|runs"]
-        worlds.append((map_name, never * 2 > runs))
-        generated.append(f"{map_name} {share(never, runs)}")
+        e, lit = f[f"{map_name}|ql|never_updated_early_all"], f[f"{map_name}|ql|never_updated_all"]
+        worlds.append(((map_name, "early"), e / runs >= floor))
+        worlds.append(((map_name, "literal"), lit / runs >= floor))
+        parts.append(f"{map_name} {share(e, runs)} early, {share(lit, runs)} literal")
     avoid = maps["avoids_paper_pairs_within_35"].astype(str).str.lower().eq("true")
-    numbers = (f"reconstruction ({num(g['seeds'])} seeds): Q-learning seeds that never update {rec} (no fail-free path "
-               f"into a goal avoids Q(394,1): the map's walls decide it); seeds that update none of the four on the "
-               f"generated maps of this notebook: {', '.join(generated)}; {share(int(avoid.sum()), len(maps))} generated "
-               "maps have a fail-free path of at most 35 actions that avoids all four")
-    return Entry(numbers, over(worlds), "'never visited': in most seeds; " + (split_note(worlds) or
-                 ("on every map" if all(h for _, h in worlds) else "on no map tried")))
+    numbers = (f"Q-learning runs that update none of Q(394,1), Q(394,2), Q(191,4), Q(67,1) by eq. (1), in episodes "
+               f"1-{early} ('early', the inference's reading) and in all {num(f['study_episodes'])} ('literal'): "
+               + "; ".join(parts) + f". {share(int(avoid.sum()), len(maps))} generated maps have a fail-free path of "
+               "at most 35 actions that avoids all four (a final path of 35 actions that never updates them needs one)")
+    early_ok = [m for (m, r), h in worlds if r == "early" and h]
+    literal_ok = [m for (m, r), h in worlds if r == "literal" and h]
+    n = len(_study_maps(f))
+    note = (f"a remark about one run: a map shows it if at least {pct(floor)} of its runs do; under the early reading "
+            f"on {len(early_ok)} of {n} maps, under the literal reading on {len(literal_ok)} of {n}")
+    return Entry(numbers, over(worlds), note)
 
 
 # --- the paper's single-run numbers ---------------------------------------------------------------
@@ -2014,20 +2381,50 @@ def _reward(src: Sources, claim: Claim) -> Entry:
     algorithm = "ql" if claim.id.startswith("ql") else "aql"
     key = "ql" if algorithm == "ql" else "aql_qnof"
     f = src.facts("fig4_learning_curve_verdict")
+    g = src.facts("claims_measured")
     paper, length = f[f"reward_{key}_paper"], f[f"reward_{key}_length"]
     ceiling, best = f[f"reward_{key}_formula"], f[f"reward_{key}_qn_max"]
-    median = f[f"reward_{key}_qn_median"]
-    numbers = (f"#13's reading, the sum of QN along the final path: at the paper's {num(length)} actions at most "
-               f"{num(ceiling, 5)} (100 (1 - 0.9^n) / 0.1); our seeds at that length ({num(f[f'reward_{key}_seeds'])}"
-               + (", QN also updated on fail moves" if key == "aql_qnof" else "") + f"): median {num(median, 5)}, "
-               f"largest {num(best, 5)}; the paper's {num(paper)} fits n = {num(f[f'reward_{key}_n_fit'], 4)} actions")
+    precision = rule("reward_precision")
+    variants = ["ql"] if algorithm == "ql" else ["aql", "aql_qnof"]
+    cells = [(m, v) for m in _study_maps(g) for v in variants]
+    worlds, parts, closest_by = [], [], {}
+    for name, what in REWARD_READINGS.items():
+        nearest = [g[f"{m}|{v}|reward|{name}|nearest"] for m, v in cells]
+        nearest = [x for x in nearest if not is_nan(x)]
+        closest = min(nearest, key=lambda x: abs(x - paper)) if nearest else float("nan")
+        lo = min((g[f"{m}|{v}|reward|{name}|min"] for m, v in cells
+                  if not is_nan(g[f"{m}|{v}|reward|{name}|min"])), default=float("nan"))
+        hi = max((g[f"{m}|{v}|reward|{name}|max"] for m, v in cells
+                  if not is_nan(g[f"{m}|{v}|reward|{name}|max"])), default=float("nan"))
+        worlds.append((name, not is_nan(closest) and abs(closest - paper) <= precision))
+        closest_by[name] = closest
+        parts.append(f"{what}: {num(lo)} to {num(hi)}" + ("" if is_nan(closest) else
+                                                            f", nearest {num(closest, 5)}"))
+    at_length = sum(g[f"{m}|{v}|reward|runs_at_length"] for m, v in cells)
+    numbers = (f"the paper's {num(paper)}, read six ways over the study's runs ({num(g['study_seeds'])} seeds on each "
+               f"of {listing(_study_maps(g))}; "
+               + ("Q-learning" if algorithm == "ql" else "the accelerated algorithm, default readings and #4")
+               + f"; the path readings over the {num(at_length)} runs whose final path has the paper's "
+               f"{num(length)} actions): " + "; ".join(parts)
+               + f". On the reconstruction over {num(f['seeds'])} seeds (Fig. 4), #13's sum of QN at {num(length)} "
+               f"actions is at most {num(ceiling, 5)} = 100 (1 - 0.9^n) / 0.1 (largest {num(best, 5)}); the paper's "
+               f"number fits n = {num(f[f'reward_{key}_n_fit'], 4)} actions")
     if algorithm == "aql":
-        numbers += f"; under the default readings no accelerated run reaches a goal ({share(f['aql_reach'], f['seeds'])})"
-    exceeds = paper > best + rule("exact_gap")
-    return Entry(numbers, DIFFERS if exceeds else AGREES,
-                 (f"the paper's number lies {num(paper - best, 2)} above every sum a {num(length)}-action path gives "
-                  f"here (within the inference's {num(rule('reward_tolerance'))}, but not reproduced); the text does not "
-                  "define the quantity") if exceeds else "")
+        numbers += f"; under the default readings no accelerated run reaches a goal there ({share(f['aql_reach'], f['seeds'])})"
+    fits = [n for n, h in worlds if h]
+    note = (f"a reading reproduces the number if a run gives it to within {num(precision)} (the paper prints one "
+            "decimal); the text does not define the quantity; ")
+    if fits:
+        note += f"it does under {listing(REWARD_READINGS[n] for n in fits)}"
+    else:
+        name, value = min(closest_by.items(), key=lambda kv: abs(kv[1] - paper) if not is_nan(kv[1]) else math.inf)
+        note += (f"no reading does: the nearest is {REWARD_READINGS[name]}, {num(value, 5)}, "
+                 f"{num(abs(value - paper), 2)} from it (within the inference's {num(rule('reward_tolerance'))}"
+                 if abs(value - paper) <= rule("reward_tolerance") else
+                 f"no reading does: the nearest is {REWARD_READINGS[name]}, {num(value, 5)}, "
+                 f"{num(abs(value - paper), 2)} from it (outside the inference's {num(rule('reward_tolerance'))}")
+        note += f"); along a {num(length)}-action path QN sums to at most {num(ceiling, 5)}, and QT = QN + QF no more"
+    return Entry(numbers, over(worlds), note)
 
 
 # --- the setup ----------------------------------------------------------------------------------------
@@ -2043,11 +2440,13 @@ def _config_claim(src: Sources, claim_id: str, names: list[str]) -> Entry:
 
 
 @evaluates("params-c-pmin-pmax")
+@construction("aql.Config's defaults were set to the paper's values")
 def _params(src: Sources) -> Entry:
     return _config_claim(src, "params-c-pmin-pmax", ["c", "p_min", "p_max"])
 
 
 @evaluates("alpha-gamma-0-9")
+@construction("aql.Config's defaults were set to the paper's values")
 def _alpha_gamma(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("alpha-gamma-0-9")[-1]
@@ -2057,6 +2456,7 @@ def _alpha_gamma(src: Sources) -> Entry:
 
 
 @evaluates("tau-max-200")
+@construction("aql.Config's defaults were set to the paper's values")
 def _tau_max(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("tau-max-200")[1]
@@ -2067,6 +2467,7 @@ def _tau_max(src: Sources) -> Entry:
 
 
 @evaluates("tau-min-1")
+@construction("aql.Config's defaults were set to the paper's values")
 def _tau_min(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("tau-min-1")[-1]
@@ -2076,6 +2477,7 @@ def _tau_min(src: Sources) -> Entry:
 
 
 @evaluates("greedy-cap-1000")
+@construction("aql.Config's default was set to the paper's value")
 def _cap(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("greedy-cap-1000")[-1]
@@ -2085,6 +2487,7 @@ def _cap(src: Sources) -> Entry:
 
 
 @evaluates("four-actions")
+@construction("the grid world was coded with the paper's four moves")
 def _four_actions(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     n4, interior = f["world|cells_with_4_actions"], f["world|interior_cells"]
@@ -2095,6 +2498,7 @@ def _four_actions(src: Sources) -> Entry:
 
 
 @evaluates("edge-states-2-or-3-actions")
+@construction("the grid world was coded so that no move leaves the grid")
 def _edges(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     ok = str(f["world|corner_actions"]) == "2" and str(f["world|edge_actions"]) == "3"
@@ -2104,6 +2508,7 @@ def _edges(src: Sources) -> Entry:
 
 
 @evaluates("deterministic-world")
+@construction("the paper's world is the code's slip = 0")
 def _deterministic(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     ok = f["world|max_outcomes"] == 1 and not f["world|stochastic"]
@@ -2112,6 +2517,7 @@ def _deterministic(src: Sources) -> Entry:
 
 
 @evaluates("four-goals-reward-100")
+@construction("the map was drawn with four goals and the rewards coded as the paper's")
 def _goals(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     m = src.facts("fig3_map_verdict")
@@ -2123,6 +2529,7 @@ def _goals(src: Sources) -> Entry:
 
 
 @evaluates("fail-reward-minus-100")
+@construction("the rewards were coded as the paper's")
 def _fail_reward(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     paper = quoted_numbers("fail-reward-minus-100")[-1]
@@ -2138,6 +2545,7 @@ def _map_fact(src: Sources, *names):
 
 
 @evaluates("map-s-f-g")
+@construction("the reconstruction was drawn with S, F and G cells (#1)")
 def _sfg(src: Sources) -> Entry:
     m, ok = _map_fact(src, "start_states_holds", "goal_states_holds", "fail_states_holds")
     return Entry(f"start states {m['start_states_this_map']}, goal states {m['goal_states_this_map']}, fail states "
@@ -2146,6 +2554,7 @@ def _sfg(src: Sources) -> Entry:
 
 
 @evaluates("fig3-caption-20x20")
+@construction("the reconstruction was drawn 20 x 20 with fail cells (#1)")
 def _caption3(src: Sources) -> Entry:
     m, ok = _map_fact(src, "size_holds", "fail_states_holds")
     return Entry(f"size {m['size_this_map']}, {num(m['fail_cells'])} fail cells", AGREES if ok else DIFFERS,
@@ -2153,6 +2562,7 @@ def _caption3(src: Sources) -> Entry:
 
 
 @evaluates("setup-20x20-boltzmann-baseline")
+@construction("the map was drawn 20 x 20 and Q-learning coded with Boltzmann exploration")
 def _setup_baseline(src: Sources) -> Entry:
     m, ok = _map_fact(src, "size_holds")
     t = src.facts("table1_2_algorithms_verdict")
@@ -2163,10 +2573,11 @@ def _setup_baseline(src: Sources) -> Entry:
 
 
 @evaluates("fig5-panels-near-goals-arbitrary")
+@construction("the reconstruction was drawn to put 394 next to a goal and keep 191 and 67 ordinary cells (#1)")
 def _panels5(src: Sources) -> Entry:
     m, ok = _map_fact(src, "state_394_holds", "state_191_holds", "state_67_holds")
     return Entry(f"state 394: {m['state_394_this_map']}; 191: {m['state_191_this_map']}; 67: {m['state_67_this_map']}",
-                 AGREES if ok else DIFFERS, "true of our reconstruction, which was drawn to meet it (#1)")
+                 AGREES if ok else DIFFERS, "so it says nothing of the lost Fig. 3")
 
 
 @evaluates("map-index-labels")
@@ -2179,6 +2590,7 @@ def _labels(src: Sources) -> Entry:
 
 
 @evaluates("fig4-axes-and-lines", "fig5-line-styles")
+@construction("our figures were drawn with the paper's line styles")
 def _styles(src: Sources) -> Entry:
     f = src.facts("claims_measured")
     ok = f["style|ql"] == "solid" and f["style|aql"] == "dotted"
@@ -2214,6 +2626,7 @@ def _pattern(src: Sources) -> Entry:
 
 
 @evaluates("pmax-almost-surely-fails")
+@construction("eq. (5) was coded as printed and the paper's world is deterministic")
 def _pmax_fails(src: Sources) -> Entry:
     t, f = _eq5(src)
     last = t[t["offset"] == 0]
@@ -2240,28 +2653,29 @@ def _numerous(src: Sources) -> Entry:
                  f"'numerous': at least {num(rule('numerous'))} episodes")
 
 
-@evaluates("aql-only-fail-envs")
-def _only_fail_envs(src: Sources) -> Entry:
-    f = src.facts("claims_measured")
-    same, n = f["nofail|default|identical"], f["nofail|default|seeds"]
-    return Entry(f"without fail cells the accelerated algorithm's records are Q-learning's in {share(same, n)} seeds",
-                 AGREES if same == n else DIFFERS, "where there is no fail state it does nothing; it is not harmful, "
-                 "only idle")
-
-
 @evaluates("high-alpha-oscillates-nondeterministic")
 def _alpha(src: Sources) -> Entry:
     f = src.facts("stochastic_verdict")
-    holds = f["remark_holds_for_q"]
-    numbers = (f"the nondeterministic study (alpha {f['alphas']}, the last {num(f['late'])} episodes): "
-               f"“{f.meaning('remark_holds_for_q')}”: {holds}; Q-learning's QN(394,1) is in use in "
-               f"{num(f['ql_q_cells'])} of {num(f['noisy_cells'])} slipping cells")
-    if "ql_policy_variance_rises" in f and "ql_policy_cells" in f:
-        numbers += (f"; the variance of its greedy policy's success rises with alpha in "
-                    f"{share(f['ql_policy_variance_rises'], f['ql_policy_cells'])} cells where the policy succeeds")
-    return Entry(numbers, AGREES if holds else DIFFERS,
-                 "few slipping cells keep QN(394,1) in use at every alpha, so the evidence is thin"
-                 if f["ql_q_cells"] * 2 < f["noisy_cells"] else "")
+    hot, in_use, cells = f["ql_q_cells_scattered"], f["ql_q_cells"], f["noisy_cells"]
+    sd_hot, step_hot = f["ql_sd_rises_scattered"], f["ql_step_rises_scattered"]
+    sd_rest, step_rest = f["ql_sd_rises"] - sd_hot, f["ql_step_rises"] - step_hot
+    p_cells, p_more = f["ql_policy_cells"], f["ql_policy_variance_higher_at_high_alpha"]
+    alphas = [a.strip() for a in str(f["alphas"]).split(",")]
+    numbers = (f"the nondeterministic study (alpha {f['alphas']}, the last {num(f['late'])} episodes, {num(cells)} "
+               f"slipping map-world cells): Q-learning's QN(394,1) is in use at every alpha in {num(in_use)} cells, "
+               f"{num(hot)} of them where a slip from 394 can enter a fail state (the target of eq. (1) scatters); "
+               f"there its late standard deviation rises with alpha in {share(sd_hot, hot)} and the size of a change "
+               f"in {share(step_hot, hot)}; in the other {num(in_use - hot)} in-use cells in {share(sd_rest, in_use - hot)} "
+               f"and {share(step_rest, in_use - hot)}. The variance of the greedy policy's success is higher at alpha "
+               f"0.9 than at 0.1 in {share(p_more, p_cells)} cells where the policy succeeds "
+               f"(rises steadily with alpha in {num(f['ql_policy_variance_rises'])})")
+    q_holds = hot > 0 and sd_hot == hot and step_hot == hot
+    policy_holds = p_cells > 0 and p_more * 2 > p_cells
+    verdict = AGREES if q_holds and policy_holds else (DIFFERS if hot and p_cells else UNTESTABLE)
+    note = (f"'might cause an oscillatory behavior': the Q values swing more at a high alpha where the target "
+            f"scatters in {share(sd_hot, hot)} cells, the policy flickers more in {share(p_more, p_cells)}; the "
+            f"evidence for the Q values is {num(hot)} cell{'' if hot == 1 else 's'} of {num(cells)}")
+    return Entry(numbers, verdict, note)
 
 
 @evaluates("future-nondeterministic")
@@ -2272,6 +2686,159 @@ def _future(src: Sources) -> Entry:
                "does the acceleration survive slips: " + "; ".join(f"{k}: {v}" for k, v in answers))
     return Entry(numbers, UNTESTABLE, "a statement of what the paper left undone; the study answers the question it "
                  "leaves, not the sentence")
+
+
+@evaluates("gamma-horizon")
+@construction("Q* of a goal-only deterministic world is 100 gamma^(k-1) for a goal k moves ahead, so its weight "
+              "follows gamma by the definition of the discounted return")
+def _gamma(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    gammas = sorted(float(k.split("|")[1]) for k in f.keys() if k.startswith("gamma|") and k.endswith("|value_at_start"))
+    values = [f[f"gamma|{g:g}|value_at_start"] for g in gammas]
+    rising = all(b > a for a, b in zip(values, values[1:]))
+    numbers = ("the value at S of the reconstruction's goal, a shortest path ahead (Q* by value iteration), beside "
+               "the 100 of a goal one move ahead: " + "; ".join(f"gamma {g:g}: {num(v, 3)}" for g, v in zip(gammas, values)))
+    near_zero, near_one = values[0] < 1e-6, values[-1] > 50
+    return Entry(numbers, AGREES if rising and near_zero and near_one else DIFFERS,
+                 f"the far goal's value rises with gamma; at gamma {gammas[0]:g} it is below a millionth, at "
+                 f"{gammas[-1]:g} above half an immediate goal's")
+
+
+@evaluates("c-larger-for-large-state-space")
+def _c_size(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    sizes = [int(x) for x in str(f["c_study|sizes"]).split(",")]
+    values = [int(x) for x in str(f["c_study|values"]).split(",")]
+    best, parts = {}, []
+    for n in sizes:
+        med = {c: f[f"c_study|{n}|{c}|median"] for c in values}
+        finite = {c: m for c, m in med.items() if not is_nan(m)}
+        if finite:
+            best[n] = min(finite, key=lambda c: (finite[c], c))
+        parts.append(f"{n} x {n}: " + ", ".join(f"c = {c} {episode(med[c])} ({num(f[f'c_study|{n}|{c}|converged'])} "
+                                                 "converge)" for c in values))
+    numbers = (f"accelerated (QN also updated on fail moves, #4), the first 'scattered' map of each size, "
+               f"{num(f['c_study|seeds'])} seeds of {num(f['c_study|episodes'])} episodes, median convergence episode "
+               "(never later than any): " + "; ".join(parts)
+               + ". Best c by size: " + ", ".join(f"{n} x {n}: {c}" for n, c in best.items()))
+    if len(best) < 2:
+        return Entry(numbers, UNTESTABLE, "fewer than two sizes where some c converges")
+    ordered = [best[n] for n in sizes if n in best]
+    grows = ordered[-1] > ordered[0] and all(b >= a for a, b in zip(ordered, ordered[1:]))
+    return Entry(numbers, AGREES if grows else DIFFERS,
+                 "'adjusted to high' for a large state space: the best c grows with the map's size; "
+                 + ("it does" if grows else "it does not") + "; one map per size, under #4 only")
+
+
+@evaluates("ql-off-policy")
+def _off_policy(src: Sources) -> Entry:
+    """Off-policy: Q-learning's values are those of the greedy policy whatever the behaviour; an
+    on-policy learner's fixed point (SARSA's Q^pi) is the behaviour policy's own."""
+    f = src.facts("claims_measured")
+    _, names = _schedules(src)
+    settled = []
+    for name in names:
+        key = f"schedule|{name}|ql"
+        if f[f"{key}|reach_goal"]:
+            settled.append((name, f[f"{key}|settled"] / f[f"{key}|reach_goal"] >= rule("settled")))
+    maps = _study_maps(f)
+    many = rule("many_updates")
+    theorem = all(f[f"theorem|{m}|at_q_star_{many:g}"] >= rule("theorem_share") * f[f"theorem|{m}|pairs_{many:g}"]
+                  for m in maps)
+    star = f["onpolicy|q_star_start"]
+    taus = sorted(float(k.split("|")[1].removeprefix("tau_")) for k in f.keys()
+                  if k.startswith("onpolicy|tau_"))
+    q_pi = {t: f[f"onpolicy|tau_{t:g}|q_pi_start"] for t in taus}
+    differs = all(abs(star - v) > rule("exact_gap") for v in q_pi.values())
+    numbers = (f"Q-learning's QN along its final path sits at the fixed point of the greedy policy under "
+               f"{share(sum(h for _, h in settled), len(settled))} behaviour schedules with a final path "
+               f"({listing([n for n, _ in settled])}), and at Q* after long runs at tau {num(f['theorem|tau'])} on "
+               f"{'every' if theorem else 'not every'} map; an on-policy learner (SARSA) behaving by Boltzmann over "
+               f"Q* converges to that policy's Q^pi instead: at S "
+               + ", ".join(f"{num(v, 3)} at tau {t:g}" for t, v in q_pi.items()) + f", against Q*(S) = {num(star, 3)}")
+    ok = all(h for _, h in settled) and theorem and differs
+    return Entry(numbers, AGREES if ok else DIFFERS,
+                 "no SARSA learner runs here: its fixed point is computed by policy evaluation; the "
+                 "off-policy half is Q-learning's own runs")
+
+
+@evaluates("fail-state-is-failure")
+@construction("the code was written from Table II, whose fail branch is this definition")
+def _fail_is_failure(src: Sources) -> Entry:
+    ok, n = _blame_check(src)
+    return Entry(f"in {num(n)} fail episodes of real runs (Tables I-II notebook) the move into the fail state was "
+                 f"blamed by eqs. (4)-(5), as a failure experience: {ok}", AGREES if ok and n else DIFFERS,
+                 "a too-long episode counts as one only under #9's alternative (failure-step-threshold)")
+
+
+@evaluates("fig1-caption")
+@construction("our Fig. 1 was drawn to the caption")
+def _caption1(src: Sources) -> Entry:
+    f = src.facts("fig1_block_diagram_verdict")
+    ok = f["not_reached"] == 0 and f["equations_not_drawn"] == "none"
+    return Entry(f"our block diagram: {num(f['boxes'])} blocks drawing eqs. {f['equations_drawn']}; {num(f['functions'])} "
+                 f"names of the code in it, {num(f['not_reached'])} not reached from the loop; equations the loop calls "
+                 f"and the diagram leaves out: {f['equations_not_drawn']}", AGREES if ok else DIFFERS,
+                 "the paper's figure is lost")
+
+
+@evaluates("fig2-caption")
+@construction("our Fig. 2 was drawn to the caption")
+def _caption2(src: Sources) -> Entry:
+    f = src.facts("fig2_traces_verdict")
+    n = f["fail_episodes_checked"]
+    return Entry(f"our Fig. 2 draws windows of real training episodes; {num(n)} fail episodes of them checked against "
+                 f"eqs. (4)-(5) (l = {f['l_values']}); the paper's pattern {f['paper_pattern']} occurs in "
+                 f"{share(f['context_qnof_with_pattern'], f['context_seeds'])} seeds under #4, "
+                 f"{share(f['context_default_with_pattern'], f['context_seeds'])} under the default readings",
+                 AGREES if n > 0 else DIFFERS, "the paper's figure is lost; the pattern is fig2-trace-pattern")
+
+
+@evaluates("fig4-caption")
+@construction("our Fig. 4 was drawn to the caption")
+def _caption4(src: Sources) -> Entry:
+    head = src.table("fig4_learning_curve_headline")
+    f = src.facts("fig4_learning_curve_verdict")
+    ql, aql = _row_by(head, "reading", "ql"), _row_by(head, "reading", "aql")
+    return Entry(f"our Fig. 4: the greedy length after each episode over {num(f['seeds'])} seeds, Q-learning "
+                 f"({ql['seeds converged']} converge) against the accelerated algorithm ({aql['seeds converged']} "
+                 "under the default readings)", AGREES, "the comparison it shows is aql-faster-iv-b")
+
+
+@evaluates("grid-world-purpose")
+@construction("the rewards were coded as the paper's: +100 into a goal, -100 into a fail state, 0 otherwise")
+def _purpose(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    g = src.facts("fig6_optimal_path_verdict")
+    table = _readings(src)
+    default = src.reading_named("readings_reconstruction")
+    gamma = f["config|gamma"]
+    value = f[f"gamma|{gamma:g}|value_at_start"]
+    n = g["shortest"]
+    ok = abs(value - 100 * gamma ** (n - 1)) < rule("exact_gap") * 100
+    rows = {a: _row(table, default, a) for a in ("ql", "aql")}
+    return Entry(f"Q*(S) = {num(value, 4)} = 100 x {num(gamma)}^({num(n)} - 1) for the reconstruction's shortest "
+                 f"fail-free path of {num(n)} actions: the largest return is the shortest path's; runs ending on it "
+                 f"(default readings): Q-learning {share(rows['ql']['at_optimum'], rows['ql']['runs'])}, accelerated "
+                 f"{share(rows['aql']['at_optimum'], rows['aql']['runs'])}", AGREES if ok else DIFFERS,
+                 "a statement of the task; how often each algorithm achieves it is aql-final-length-33 and "
+                 "qt-converges-in-500-episodes")
+
+
+@evaluates("rl-maximize-long-term")
+def _long_term(src: Sources) -> Entry:
+    f = src.facts("claims_measured")
+    many = rule("many_updates")
+    worlds, parts = [], []
+    for m in _study_maps(f):
+        k = f"theorem|{m}"
+        ok, n = f[f"{k}|at_q_star_{many:g}"], f[f"{k}|pairs_{many:g}"]
+        worlds.append((m, n > 0 and ok >= rule("theorem_share") * n))
+        parts.append(f"{m} {share(ok, n)}")
+    return Entry(f"pairs updated at least {num(many)} times whose QN sits at Q* after {num(f['theorem|episodes'])} "
+                 f"episodes of Q-learning (so the greedy action there is the one of largest discounted return): "
+                 + ", ".join(parts), over(worlds), split_note(worlds) or
+                 "Q-learning discovers the optimal action wherever it has learned long enough")
 
 
 # --- the notebook's verdict ---------------------------------------------------------------------------

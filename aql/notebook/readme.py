@@ -72,6 +72,13 @@ def claims_summary() -> str:
     total = counts.sum()
     lines.append("| **all** | " + " | ".join(f"**{int(total[v])}**" for v in verdicts)
                  + f" | **{int(total.sum())}** |")
+    made = ledger[ledger["by_construction"].astype(str).str.lower() == "true"]
+    if len(made):
+        by_verdict = made["verdict"].value_counts()
+        lines += ["", f"Of these, {len(made)} hold by construction (the code or the map was made to satisfy them, "
+                      "so their verdict is no evidence about the paper: "
+                      + ", ".join(f"{int(by_verdict[v])} {v}" for v in verdicts if v in by_verdict)
+                      + "); the ledger's column `by_construction` marks them."]
     return "\n".join(lines)
 
 
