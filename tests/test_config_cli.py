@@ -138,6 +138,8 @@ def test_cli_run_writes_tidy_csv(cli_csv):
     sidecar = json.loads(cli_csv.with_suffix(".json").read_text())
     assert sidecar["parameters"]["config"]["episodes"] == 20
     assert sidecar["parameters"]["seeds"] == "0-2"
+    assert sidecar["parameters"]["seed_ranges"] == "0-2"  # compact, not one seed a line
+    assert "seed_list" not in sidecar["parameters"]
     assert not cli_csv.with_name(cli_csv.name + ".checkpoint").exists()
     # the same rows as the library gives
     frame = aql.run_seeds(["ql", "aql"], [0, 1, 2], Config(episodes=20), workers=1)

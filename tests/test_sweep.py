@@ -19,7 +19,7 @@ import yaml
 
 import aql.runs.engine as engine
 from aql import Config
-from aql.runs.spec import SpecError, load_spec, parse_spec
+from aql.runs.spec import SpecError, format_seeds, load_spec, parse_seeds, parse_spec
 from aql.runs.store import StoreError, locked, part_path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,6 +100,27 @@ def test_spec_rejects_with_the_key_named(tmp_path, change, message):
     with pytest.raises(SpecError, match=message) as info:
         load_spec(path)
     assert str(info.value).startswith(str(path)), info.value  # the file is named too
+
+
+@pytest.mark.parametrize("seeds, text", [
+    (list(range(1000)), "0-999"),
+    ([0, 1, 2, 7, 9, 10], "0-2,7,9-10"),
+    ([5], "5"),
+    ([3, 1, 2], "3,1-2"),  # the order kept: a run is a range only where it ascends by one
+    ([10, 11, 4, 5, 6, 100], "10-11,4-6,100"),
+])
+def test_seeds_are_written_as_ranges_and_read_back_the_same(seeds, text):
+    assert format_seeds(seeds) == text
+    assert parse_seeds(text) == seeds
+
+
+@pytest.mark.parametrize("text, message", [
+    ("0-4,3", "a seed is repeated"), ("4-2,7", "4-2: a range A-B needs"),
+    ("0-1-2", "expected a range A-B or a comma list"), ("0-999999,5-9", "1,000,005 seeds"),
+])
+def test_seed_ranges_in_a_list_are_checked(text, message):
+    with pytest.raises(SpecError, match=message):
+        parse_seeds(text)
 
 
 def test_spec_missing_key_and_bad_yaml(tmp_path):

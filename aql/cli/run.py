@@ -223,7 +223,7 @@ def main(args) -> int:
     from ..provenance import write_sidecar
     from ..runs.engine import Sweep, check_tasks_fit, plan, run_sweep
     from ..runs.records import EPISODE_ARRAYS
-    from ..runs.spec import check_root_seed, make_spec, parse_seeds
+    from ..runs.spec import check_root_seed, format_seeds, make_spec, parse_seeds
     from ..runs.store import StoreError, file_sha256, remove_if_no_work
     from ..world.grid import load_map
 
@@ -266,7 +266,7 @@ def main(args) -> int:
     write_sidecar(args.out, {
         "algorithms": algorithms,
         "seeds": args.seeds,
-        "seed_list": seeds,
+        "seed_ranges": format_seeds(seeds),  # every seed, as parse_seeds reads it: "0-999"
         "root_seed": args.root_seed,
         "tracked_pairs": [list(p) for p in sweep.tasks[sweep.keys[0][0]].tracked_pairs or ()]
         if tracked else None,

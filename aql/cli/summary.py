@@ -140,6 +140,19 @@ def check_table(table, path: Path):
     return table, n_episodes
 
 
+def sidecar_seeds(parameters: dict) -> list[int] | None:
+    """The seeds an ``aql run`` sidecar lists: ``seed_ranges`` ("0-999", as
+    :func:`aql.runs.spec.format_seeds` writes them), or an older sidecar's ``seed_list``."""
+    if "seed_ranges" in parameters:
+        from ..runs.spec import SpecError, parse_seeds
+
+        try:
+            return parse_seeds(parameters["seed_ranges"], "its sidecar's seed_ranges")
+        except SpecError as error:
+            raise UsageError(str(error)) from None
+    return parameters.get("seed_list")
+
+
 def check_against_sidecar(table, n_episodes: int, path: Path, parameters: dict) -> None:
     """The table holds what ``aql run`` said it wrote: algorithms, seeds, episodes, rows."""
     config = parameters.get("config", {})
@@ -147,7 +160,7 @@ def check_against_sidecar(table, n_episodes: int, path: Path, parameters: dict) 
     if expected_algorithms and sorted(set(table["algorithm"])) != expected_algorithms:
         raise UsageError(f"{path}: holds algorithms {', '.join(sorted(set(table['algorithm'])))}; "
                          f"its sidecar says {', '.join(expected_algorithms)}")
-    seeds = parameters.get("seed_list")
+    seeds = sidecar_seeds(parameters)
     if seeds is not None:
         for algorithm, group in table.groupby("algorithm"):
             found = sorted(set(group["seed"]))

@@ -83,8 +83,9 @@ KEYS = {
 
 
 def parse_seeds(value, where: str = "seeds") -> list[int]:
-    """'A-B' (inclusive), 'a,b,c', a list of ints, or {first, count}: non-negative, below
-    :data:`SEED_LIMIT`, no repeats, at most :data:`MAX_SEEDS` (counted before any list is made)."""
+    """'A-B' (inclusive), 'a,b,c' (each part a seed or a range: 'a,b-c'), a list of ints, or
+    {first, count}: non-negative, below :data:`SEED_LIMIT`, no repeats, at most
+    :data:`MAX_SEEDS` (counted before any list is made)."""
     if isinstance(value, dict):
         unknown = sorted(set(value) - {"first", "count"})
         if unknown:
@@ -97,18 +98,23 @@ def parse_seeds(value, where: str = "seeds") -> list[int]:
         seeds = value
     elif isinstance(value, str):
         text = value.strip()
-        try:
-            if "-" in text and "," not in text:
-                first, last = (int(part) for part in text.split("-"))
-            else:
-                first, last, seeds = None, None, [int(part) for part in text.split(",")]
+        try:  # each comma-separated part an integer or a range A-B (format_seeds' output)
+            parts = [tuple(int(end) for end in part.split("-")) for part in text.split(",")]
         except ValueError:
-            raise SpecError(
-                f"{where}: {text!r}: expected a range A-B or a comma list of integers") from None
-        if first is not None:
-            if first < 0 or last < first:
-                raise SpecError(f"{where}: {text}: a range A-B needs 0 <= A <= B")
-            return _seed_range(first, last, where)
+            raise SpecError(f"{where}: {text!r}: expected a range A-B or a comma list of "
+                            "integers and ranges") from None
+        for part in parts:
+            if len(part) > 2:
+                raise SpecError(f"{where}: {text!r}: expected a range A-B or a comma list of "
+                                "integers and ranges")
+            if len(part) == 2 and (part[0] < 0 or part[1] < part[0]):
+                raise SpecError(f"{where}: {part[0]}-{part[1]}: a range A-B needs 0 <= A <= B")
+        if len(parts) == 1 and len(parts[0]) == 2:
+            return _seed_range(*parts[0], where)
+        count = sum(part[-1] - part[0] + 1 for part in parts)  # counted before any list is made
+        if count > MAX_SEEDS:
+            raise SpecError(f"{where}: {count:,} seeds; at most {MAX_SEEDS:,} per sweep")
+        seeds = [seed for part in parts for seed in range(part[0], part[-1] + 1)]
     elif _is_int(value):
         seeds = [value]
     else:
@@ -124,6 +130,22 @@ def parse_seeds(value, where: str = "seeds") -> list[int]:
     if len(set(seeds)) != len(seeds):
         raise SpecError(f"{where}: a seed is repeated")
     return [int(s) for s in seeds]
+
+
+def format_seeds(seeds) -> str:
+    """The seeds as :func:`parse_seeds` reads them back, in their order: each run of consecutive
+    ascending seeds as a range, ``[0, ..., 999]`` -> ``"0-999"``, ``[0, 1, 2, 7, 9, 10]`` ->
+    ``"0-2,7,9-10"``."""
+    parts = []
+    seeds = [int(seed) for seed in seeds]
+    i = 0
+    while i < len(seeds):
+        j = i
+        while j + 1 < len(seeds) and seeds[j + 1] == seeds[j] + 1:
+            j += 1
+        parts.append(str(seeds[i]) if j == i else f"{seeds[i]}-{seeds[j]}")
+        i = j + 1
+    return ",".join(parts)
 
 
 def _seed_range(first: int, last: int, where: str) -> list[int]:
