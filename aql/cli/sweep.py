@@ -97,13 +97,18 @@ def main(args) -> int:
 
         manifest = json.loads((sweep.root / "manifest.json").read_text())
         commit, fingerprint = computing_commit(sweep) if args.as_stored else ("", code_fingerprint())
-        write_sidecar(args.table, {
+        sidecar = write_sidecar(args.table, {
             "spec": spec.name, "spec_file": args.spec.name, "runs": rows,
             "grid_points": len(sweep.points), "tasks": len(sweep.tasks),
             "seeds": len(spec.seeds), "root_seed": spec.root_seed,
             "result_code_fingerprint": fingerprint or manifest.get("code", "unknown"),
             "computed_by_commit": commit or "the code of this sidecar's code_commit",
         })
+        recorded = json.loads(sidecar.read_text())["code_commit"]
+        if recorded.endswith("+dirty"):  # said even with --quiet: tests/test_sidecars.py refuses it
+            print(f"aql sweep: warning: the code has uncommitted changes, so {sidecar} records "
+                  f"code_commit {recorded}; commit them, then write the table again with "
+                  "--as-stored before committing it", file=sys.stderr)
     if not args.quiet:
         computed = sum(len(task.seeds) for task in sweep.tasks.values())
         print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points, from {computed} runs "
