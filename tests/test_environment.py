@@ -211,6 +211,25 @@ def test_citation_cff_cites_the_repository_and_the_paper():
     assert f"doi:{PAPER_DOI}" in (ROOT / "README.md").read_text(), "README.md cites another DOI than CITATION.cff"
 
 
+def test_citation_cff_names_the_authors_and_repository_as_pyproject_and_license_do():
+    """One set of authors and at most one repository address, the same in CITATION.cff,
+    pyproject.toml and LICENSE, and no placeholder where the address is unknown."""
+    citation = yaml.safe_load(CITATION.read_text())
+    project = pyproject()["project"]
+    names = [author.get("name") or f"{author['given-names']} {author['family-names']}"
+             for author in citation["authors"]]
+    assert names == [author["name"] for author in project["authors"]], (
+        "CITATION.cff and pyproject.toml name different authors")
+    holder = re.search(r"Copyright \(c\) \d{4} (.+)", (ROOT / "LICENSE").read_text())[1]
+    assert holder.lower() == " and ".join(names).lower(), "LICENSE names another copyright holder"
+    repository = citation.get("repository-code")
+    assert repository == project.get("urls", {}).get("Repository"), (
+        "CITATION.cff's repository-code and pyproject.toml's project.urls.Repository differ")
+    if repository is not None:
+        assert re.fullmatch(r"https://github\.com/[\w.-]+/[\w.-]+", repository), repository
+        assert "GITHUB_REPOSITORY" not in repository and "example" not in repository
+
+
 def test_license_is_the_mit_license_citation_cff_names():
     text = (ROOT / "LICENSE").read_text()
     assert text.startswith("MIT License\n"), "LICENSE is not the MIT License that CITATION.cff names"
