@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import gymnasium
@@ -95,7 +96,8 @@ def test_spaces_and_the_reconstruction():
     assert env.observation_space == spaces.Discrete(400)
     assert env.action_space == spaces.Discrete(4)
     assert env.unwrapped.grid.source == str(PAPER_MAP)
-    assert env.metadata["render_modes"] == ["ansi", "rgb_array"]
+    assert env.metadata["render_modes"] == ["human", "ansi", "rgb_array"]  # toy_text's
+    assert env.metadata["render_fps"] == 4
     obs, info = env.reset(seed=0)
     assert obs == 0 and isinstance(obs, int)  # the paper's state 1 (obs + 1), bottom-left
     assert info["prob"] == 1.0
@@ -118,7 +120,8 @@ def test_import_registers_and_register_is_idempotent():
         register()
     spec = gymnasium.spec(ENV_ID)
     assert spec.entry_point == "aql.world.gym_env:FailGridEnv"
-    assert spec.max_episode_steps == MAX_EPISODE_STEPS == 1000
+    # the protocol's training limit (METHOD.md #9), not an undocumented 1,000
+    assert spec.max_episode_steps == MAX_EPISODE_STEPS == Config().max_steps == 100_000
 
 
 def test_time_limit_truncates_through_make():
@@ -126,16 +129,17 @@ def test_time_limit_truncates_through_make():
     env.reset(seed=0)
     flags = [env.step(SOUTH)[2:4] for _ in range(5)]  # South at S: off the grid, a no-op
     assert flags == [(False, False)] * 4 + [(False, True)]
-    env = gymnasium.make(ENV_ID)  # the registered limit
+    env = gymnasium.make(ENV_ID)  # the registered limit: Config.max_steps, where run_protocol stops
     env.reset(seed=0)
     truncated = [env.step(WEST)[3] for _ in range(MAX_EPISODE_STEPS)]
     assert not any(truncated[:-1]) and truncated[-1]
+    assert len(truncated) == Config().max_steps
 
 
 def test_the_env_never_truncates_by_itself():
     env = FailGridEnv()
     env.reset(seed=0)
-    assert not any(env.step(SOUTH)[3] for _ in range(3 * MAX_EPISODE_STEPS))
+    assert not any(env.step(SOUTH)[3] for _ in range(3000))
 
 
 def test_off_grid_move_is_masked_and_a_no_op():
@@ -242,7 +246,7 @@ def test_ansi_render(tiny_file):
     assert env.render() == "  (East)\n..FG\n.F..\nSA..\n"  # S stays on the map
     quiet = FailGridEnv(tiny_file)
     quiet.reset(seed=0)
-    with pytest.warns(UserWarning, match="render_mode='ansi'"):
+    with pytest.warns(UserWarning, match="render_mode='human', 'ansi' or 'rgb_array'"):
         assert quiet.render() is None
 
 
@@ -268,8 +272,8 @@ def test_env_errors(tmp_path):
         gymnasium.make(ENV_ID, slip=1.5)
     with pytest.raises(ValueError, match="slip_model must be one of uniform, perpendicular"):
         FailGridEnv(slip_model="sideways")
-    with pytest.raises(ValueError, match="render_mode must be None, 'ansi' or 'rgb_array', got 'human'"):
-        FailGridEnv(render_mode="human")
+    with pytest.raises(ValueError, match="render_mode must be None, 'human', 'ansi' or 'rgb_array', got 'video'"):
+        FailGridEnv(render_mode="video")
     bad = tmp_path / "bad.txt"
     bad.write_text("S.X\n..G\n")
     with pytest.raises(MapError, match="unknown cell 'X'"):
@@ -628,9 +632,15 @@ def test_rgb_array_frames_by_hand_and_through_make(tiny_file):
 
 
 def test_max_episode_steps_minus_one_means_no_time_limit():
+    from gymnasium.wrappers import TimeLimit
+
     env = gymnasium.make(ENV_ID, max_episode_steps=-1)
-    env.reset(seed=0)
-    assert not any(env.step(SOUTH)[3] for _ in range(MAX_EPISODE_STEPS + 5))
+    wrappers = []
+    while isinstance(env, gymnasium.Wrapper):
+        wrappers.append(type(env))
+        env = env.env
+    assert TimeLimit not in wrappers and wrappers
+    assert TimeLimit in [type(w) for w in iter_wrappers(gymnasium.make(ENV_ID))]
 
 
 def test_reset_and_step_info_have_taxis_keys_and_types():
@@ -643,3 +653,109 @@ def test_reset_and_step_info_have_taxis_keys_and_types():
     assert my_info["action_mask"].dtype == info["action_mask"].dtype == np.int8
     step_info, my_step_info = taxi.step(0)[4], env.step(EAST)[4]
     assert set(my_step_info) == set(step_info) and type(my_step_info["prob"]) is float
+
+
+def iter_wrappers(env):
+    while isinstance(env, gymnasium.Wrapper):
+        yield env
+        env = env.env
+
+
+# --- the readings that shape an episode (METHOD.md #3, #24) --------------------------------------
+
+def test_readings_through_make(tiny_file):
+    """A fail cell ends the episode (#3's default), or not, the agent going on from it (#24's
+    default) or from S (#24's alternative, CliffWalking's cliff)."""
+    cases = {(): (5, True), (("fail_ends_episode", False),): (5, False),
+             (("fail_ends_episode", False), ("fail_returns_to_start", True)): (0, False)}
+    for kwargs, (where, terminated) in cases.items():
+        env = gymnasium.make(ENV_ID, map_file=str(tiny_file), **dict(kwargs))
+        env.reset(seed=0)
+        assert env.step(EAST)[:3] == (1, 0.0, False)
+        obs, reward, ended, truncated, info = env.step(NORTH)  # into the fail cell 5
+        assert (obs, reward, ended, truncated) == (where, -100.0, terminated, False), kwargs
+        assert info["action_mask"].tolist() == env.unwrapped.action_mask(where).tolist()
+        assert env.unwrapped.is_failure(1, NORTH, obs, reward, ended)
+        assert not env.unwrapped.is_failure(0, EAST, 1, 0.0, False)
+        if not terminated:  # the episode goes on, to the goal
+            path = (EAST, EAST, NORTH) if where == 5 else (EAST, EAST, EAST, NORTH, NORTH)
+            for a in path:
+                obs, reward, ended, _, _ = env.step(a)
+            assert (obs, reward, ended) == (11, 100.0, True), kwargs
+        entries = env.unwrapped.P[1][NORTH]
+        assert entries == [(1.0, where, -100.0, terminated)]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env.unwrapped)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"fail_ends_episode": "no"}, "fail_ends_episode must be True or False, got 'no'"),
+    ({"fail_returns_to_start": 1}, "fail_returns_to_start must be True or False, got 1"),
+    ({"fail_returns_to_start": True}, "fail_returns_to_start=True needs fail_ends_episode=False"),
+])
+def test_readings_are_checked(kwargs, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        gymnasium.make(ENV_ID, **kwargs)
+
+
+@pytest.mark.parametrize("returns", [False, True])
+def test_a_made_reading_gives_the_compiled_runs_of_that_reading(tiny_file, tiny_grid, returns):
+    """The env under #3's alternative, read through its table or stepped by run_env, gives the
+    records of the compiled engine on the grid with the same readings (#24 either way)."""
+    env = gymnasium.make(ENV_ID, map_file=str(tiny_file), fail_ends_episode=False,
+                         fail_returns_to_start=returns)
+    config = Config(episodes=30, fail_ends_episode=False)
+    on_grid = config.replace(fail_returns_to_start=returns)
+    world = world_from_env(env, env.unwrapped.is_failure, valid=env.unwrapped.world.valid)
+    for algorithm in ("ql", "aql"):
+        compiled = aql.run(algorithm, 2, on_grid, tiny_grid, tracked_pairs=((1, 1),))
+        assert (compiled.train_fails > 1).any()  # two failures or more inside an episode
+        assert_same_records(compiled, aql.run(algorithm, 2, config, world=world,
+                                              tracked_pairs=((1, 1),)))
+        plain = run_env(algorithm, env, 2, config, is_failure=env.unwrapped.is_failure,
+                        tracked_pairs=((1, 1),), deterministic=True)
+        assert_same_records(compiled, plain)
+
+
+# --- render_mode="human" ------------------------------------------------------------------------
+
+def test_human_render_draws_each_step_in_a_matplotlib_window(tiny_file, monkeypatch):
+    import time
+
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    assert matplotlib.get_backend().lower() == "agg"  # no window here: drawn, not shown
+    monkeypatch.delenv("DISPLAY", raising=False)  # headless: matplotlib stays quiet
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = gymnasium.make(ENV_ID, map_file=str(tiny_file), render_mode="human")
+    base = env.unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        started = time.perf_counter()
+        env.reset(seed=0)  # toy_text's human mode: reset and step draw, render() returns None
+        figure, image = base.window
+        assert np.array_equal(image.get_array(), base.frame())
+        env.step(EAST)
+        assert np.array_equal(image.get_array(), base.frame())
+        assert base.window[0] is figure and env.render() is None
+        assert time.perf_counter() - started < 0.75  # no 1/4 s pause per frame without a window
+    pixels = np.asarray(figure.canvas.buffer_rgba())
+    assert pixels.shape[2] == 4 and pixels[..., :3].std() > 0  # the map was drawn
+    env.close()
+    assert base.window is None and not plt.fignum_exists(figure.number)
+
+
+def test_rendering_imports_matplotlib_only_for_human():
+    import subprocess
+    import sys
+
+    code = ("import sys, gymnasium, aql\n"
+            "for mode in (None, 'ansi', 'rgb_array'):\n"
+            "    env = gymnasium.make('aql/FailGrid-v0', render_mode=mode); env.reset(seed=0)\n"
+            "    env.step(0); env.render() if mode else None\n"
+            "print('matplotlib' in sys.modules)\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=120)
+    assert result.stdout.split() == ["False"], result.stderr

@@ -61,7 +61,7 @@ def test_the_id_works_whichever_is_imported_first(order, env_id):
         spec = gymnasium.spec("aql/FailGrid-v0")
         print(observation, spec.entry_point, spec.max_episode_steps)
     """.replace("\n        ", "\n"))
-    assert result.stdout.split() == ["0", "aql.world.gym_env:FailGridEnv", "1000"]
+    assert result.stdout.split() == ["0", "aql.world.gym_env:FailGridEnv", "100000"]
     assert "Overriding" not in result.stderr
 
 

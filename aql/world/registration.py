@@ -21,12 +21,14 @@ import warnings
 
 ENV_ID = "aql/FailGrid-v0"
 ENTRY_POINT = "aql.world.gym_env:FailGridEnv"
-# The step limit of gymnasium.make's TimeLimit: 1,000 actions, the paper's cap on a greedy run
-# (Section IV: "a run over 1,000 actions is stopped and recorded as 1,000"), about 30 times the
-# reconstruction's 33-action shortest path. An episode that long has not found a goal by any
-# reasonable policy. aql's own learners do not go through it: aql.learners.env_loop.run_env
-# steps the unwrapped environment, bounded by Config.max_steps and Config.greedy_cap.
-MAX_EPISODE_STEPS = 1000
+# The step limit of gymnasium.make's TimeLimit: the protocol's training limit, Config.max_steps
+# (METHOD.md #9, 100,000 steps, which truncate without blame), so that a made env ends a training
+# episode where aql's own learners do (tests/test_gym.py checks the two agree; not imported from
+# aql.config, to keep registering light). Pass max_episode_steps=1000 for the paper's cap on a
+# greedy run (Config.greedy_cap), -1 for none. aql's own learners do not go through it:
+# aql.learners.env_loop.run_env steps the unwrapped environment, bounded by Config.max_steps and
+# Config.greedy_cap.
+MAX_EPISODE_STEPS = 100_000
 
 
 def register() -> None:
