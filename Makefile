@@ -35,9 +35,12 @@ reproduce: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest
 
-## The speed benchmark (benchmarks/speed.py): data/benchmark.csv, the README's speed table.
+## The benchmarks, timings of this machine (never part of reproduce): benchmarks/speed.py writes data/benchmark.csv,
+## the README's speed table; benchmarks/cost.py writes data/cost.csv, a training step with and without the
+## fail-value bookkeeping on the same trajectories (the claims ledger's cost claim).
 benchmark: $(STAMP)
 	$(PY) benchmarks/speed.py
+	$(PY) benchmarks/cost.py
 
 ## The studies too large for make reproduce. Each runs its spec (data/sweeps/NAME.yaml) into a
 ## resumable store ($(STORE)/NAME) and writes the per-run table the notebooks read,
