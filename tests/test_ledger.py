@@ -70,13 +70,44 @@ def stand_ins() -> dict[str, pd.DataFrame]:
                                 "aql_ci_low": float("nan"), "aql_ci_high": float("nan"), "aql_first": 0.0,
                                 "ql_first": 1.0, "median_difference": -158.0, "wilcoxon_p": 1e-17,
                                 "p_margin_independent": 0.0, "p_margin_same_seed": 0.0}])
-    benchmark = pd.DataFrame([{"what": "time per training step", "algorithm": "ql", "value": 50.0, "unit": "ns"},
-                              {"what": "time per training step", "algorithm": "aql", "value": 55.0, "unit": "ns"},
-                              {"what": "time per blame", "algorithm": "aql", "value": 80.0, "unit": "ns"}])
     return {"readings": pd.DataFrame(rows), "readings_factorial_levels": levels,
             "readings_factorial_cells": cells, "map_ensemble": ensemble, "map_ensemble_by_reading": by_reading,
             "map_ensemble_maps": maps, "inference_predictive": predictive, "statistics": statistics,
-            "benchmark": benchmark}
+            "cost": cost_table(60e-6)}
+
+
+def cost_table(aql_seconds: float) -> pd.DataFrame:
+    """A tiny data/cost.csv: both algorithms' trajectories on the reconstruction at c = 3 (2 seeds,
+    1,000 steps; 10 failures on the accelerated agent's, 1 on Q-learning's), the step without
+    the bookkeeping 50 ns on both, with it ``aql_seconds`` / 1,000 steps on the accelerated
+    agent's (55 ns on Q-learning's), a blame 200 ns where it happens (10 more per failure in
+    'each blame 11 times'), 300 ns for a full trace alone; and at c = 1 the accelerated agent's
+    trajectories with the bookkeeping at 55 ns and a full blame alone 100 ns."""
+    from aql.analysis import step_cost as sc
+
+    def row(trajectories, contender, cpu, failures, c=3, **more):
+        work = {sc.PLAIN: 0, sc.NO_BLAME: 0, sc.REPEATED_BLAME: sc.BLAME_REPEATS}.get(contender, 1)
+        return {"map": "fig3_reconstruction", "states": 400, "trajectories": trajectories, "c": c,
+                "seeds": 2, "contender": contender, "repeats": 3, "training_steps": 1000, "calls": 0,
+                "blames_per_failure": work, "greedy_per_episode": 0, "failures": failures,
+                "blamed_pairs": 7 * failures, "greedy_actions": 0, "agreeing_steps": 1000,
+                "cpu_seconds": cpu, "cpu_seconds_min": cpu, "wall_seconds": cpu} | more
+
+    rows = []
+    for trajectories, c, book, failures in (("aql", 3, aql_seconds, 10), ("ql", 3, 55e-6, 1),
+                                            ("aql", 1, 55e-6, 10)):
+        rows += [row(trajectories, sc.PLAIN, 50e-6, 0, c=c, blamed_pairs=0),
+                 row(trajectories, sc.BOOKKEEPING, book, failures, c=c),
+                 row(trajectories, sc.NO_BLAME, 50e-6, failures, c=c),
+                 row(trajectories, sc.REPEATED_BLAME, book + failures * 10 * 200e-9, failures, c=c)]
+    rows.append(row("aql", sc.BOOKKEEPING_GREEDY, aql_seconds + 100e-6, 10, greedy_actions=400,
+                    greedy_per_episode=10))
+    rows.append(row("ql", sc.PLAIN_GREEDY, 50e-6 + 200e-6, 0, greedy_actions=2000,
+                    greedy_per_episode=10))
+    for c, seconds in ((1, 1e-3), (3, 3e-3)):
+        rows.append(row("", sc.BLAME_FULL, seconds, 10_000, c=c, map="", seeds=0, training_steps=0,
+                        calls=10_000, blamed_pairs=10_000 * (2 * c + 1), agreeing_steps=0))
+    return pd.DataFrame(rows, columns=list(sc.COLUMNS))
 
 
 def write(folder: Path, tables: dict[str, pd.DataFrame]) -> Path:
@@ -184,7 +215,8 @@ def test_a_missing_data_file_is_a_clear_error_naming_it(tmp_path):
     with pytest.raises(MissingDataError, match=r"readings\.csv is missing: it is written by notebooks/readings"
                                                r"\.ipynb; run `python -m aql reproduce readings` first"):
         src.table("readings")
-    with pytest.raises(MissingDataError, match=r"benchmark\.csv is missing: it is written by benchmarks/speed\.py"):
+    with pytest.raises(MissingDataError, match=r"cost\.csv is missing: it is written by benchmarks/cost\.py "
+                                               r"\(make benchmark\); run benchmarks/cost\.py \(make benchmark\) first"):
         ledger.entry("aql-cost-almost-same", src)
     with pytest.raises(MissingDataError, match="claims_measured.csv is missing: it is written by notebooks/claims"):
         ledger.build_ledger(src)
@@ -209,6 +241,7 @@ def test_writers_of_the_files_read():
     assert ledger.writer_of("map_ensemble_by_reading") == "notebooks/map_ensemble.ipynb"
     assert ledger.writer_of("fig4_learning_curve_verdict") == "notebooks/fig4_learning_curve.ipynb"
     assert ledger.notebook_of("benchmark") == ""
+    assert ledger.writer_of("cost") == "benchmarks/cost.py (make benchmark)" and ledger.notebook_of("cost") == ""
     assert ledger.notebook_of("claims_measured") == "claims"
 
 
@@ -265,19 +298,34 @@ def test_a_claim_stating_one_reading_depends_on_it_only_if_the_results_differ(tm
     assert entry["source"] == "data/readings.csv data/readings_factorial_levels.csv"
 
 
-def test_cost_against_the_benchmark(tmp_path):
-    measured = facts(**{"fig3_reconstruction|aql|blame_steps_share": 0.01,
-                        "fig3_reconstruction|aql|blame_writes_per_step": 0.07, "c": 3})
+@pytest.mark.parametrize("aql_seconds, verdict, ratio, outside, judged", [
+    (60e-6, AGREES, "1.2", "1.16", "1.16"),  # 60 ns; less 0.01 blames per step x 200 ns: 58 ns = 1.16 x 50
+    (90e-6, DIFFERS, "1.8", "1.76", "1.76"),  # 90 ns; 88 ns = 1.76 x 50
+    (50e-6, AGREES, "1", "0.96", "1.1"),  # Q-learning's trajectories decide: 55 - 0.2 = 54.8 ns, 1.096 x 50
+])
+def test_cost_on_the_same_trajectories(tmp_path, aql_seconds, verdict, ratio, outside, judged):
+    measured = facts(c=3)
+    folder = write(tmp_path, {"cost": cost_table(aql_seconds), "claims_measured": measured})
+    entry = ledger.entry("aql-cost-almost-same", Sources(folder))
+    assert entry.verdict == verdict
+    aql_ns = f"{aql_seconds * 1e6:.1f}"
+    assert (f"on the accelerated agent's trajectories 50.0 ns without the fail-value bookkeeping, {aql_ns} ns "
+            f"with it (ratio {ratio}; {outside} less its blames, 1% of the steps); on Q-learning's 50.0 and "
+            f"55.0 ns (1.1; 1.1)") in entry.numbers
+    assert "costs 1x" in entry.numbers  # no blame: 50 ns, as without the bookkeeping
+    assert "A blame: 200 ns where it happens (7 pairs on average), 300 ns for a full trace of 2c + 1 = 7 pairs" \
+        in entry.numbers
+    # c = 1: 55 - 0.01 x 200 = 53 ns, 1.06 x 50
+    assert f"c = 1, 3: ratio less blames 1.06, {outside}; a full blame 100, 300 ns" in entry.numbers
+    assert "greedy runs, timed apart: 0.005 ms a run" in entry.numbers
+    assert f"(the larger: {judged})" in entry.note and "make benchmark" in entry.note
 
-    def verdict(aql_step):
-        bench = stand_ins()["benchmark"]
-        bench.loc[(bench["what"] == "time per training step") & (bench["algorithm"] == "aql"), "value"] = aql_step
-        folder = write(tmp_path / str(aql_step), {"benchmark": bench, "claims_measured": measured})
-        return ledger.entry("aql-cost-almost-same", Sources(folder))
 
-    assert verdict(55.0).verdict == AGREES
-    entry = verdict(90.0)
-    assert entry.verdict == DIFFERS and "ratio 1.8" in entry.numbers and "make benchmark" in entry.note
+def test_cost_needs_both_trajectories(tmp_path):
+    table = cost_table(60e-6)
+    folder = write(tmp_path, {"cost": table[table["trajectories"] != "ql"], "claims_measured": facts(c=3)})
+    with pytest.raises(MissingFactError, match="both algorithms' trajectories on fig3_reconstruction at c = 3"):
+        ledger.entry("aql-cost-almost-same", Sources(folder))
 
 
 def cell_facts(maps, **per_variant):

@@ -756,12 +756,13 @@ CLAIMS: tuple[Claim, ...] = (
        "default, the once-per-episode refresh of every blamed pair's QF while tau falls",
        "claims"),
     _c("aql-cost-almost-same", "IV-B",
-       "the computational cost of proposed algorithm is almost the same as the conventional "
-       "approach except when the agent reaches fail states",
+       "Since QF does not update in every step, the computational cost of proposed algorithm is "
+       "almost the same as the conventional approach except when the agent reaches fail states.",
        "qualitative", "property", (5,),
-       "time per training step of both compiled loops and the time of a blame "
-       "(data/benchmark.csv, make benchmark), and the QF entries a blame writes per training "
-       "step (l + 1 <= 2c + 1 per failure)",
+       "time of a training step with and without the fail-value bookkeeping (QF in the choice, "
+       "the trace of the last 2c + 1 pairs, QF following tau), replayed on the same recorded "
+       "trajectories, its blames and the greedy runs timed apart; the time of a blame; both as c "
+       "runs over 1, 3, 10, 30 and the grid grows (data/cost.csv, make benchmark)",
        "claims"),
     _c("additional-costs-qf-and-2c", "IV-B",
        "Additional costs are only a separate fail state-action value, QF , and the memory size of "

@@ -13,6 +13,8 @@ the benchmark prints and the claims ledger quotes; they compute nothing else.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import pandas as pd
 
 PLAIN = "plain"  # Table I: Boltzmann over QN, eq. (1) on every move
@@ -105,3 +107,44 @@ def blame_costs(table: pd.DataFrame) -> pd.DataFrame:
     blame = part["cpu_seconds"] / part["calls"] * 1e9
     return pd.DataFrame({"c": part["c"].astype(int).to_numpy(), "pairs": pairs.to_numpy(),
                          "blame_ns": blame.to_numpy(), "ns_per_pair": (blame / pairs).to_numpy()})
+
+
+@dataclass(frozen=True)
+class CostSummary:
+    """The figures of the cost claim on one map at one c (what the claims ledger quotes).
+
+    ``steps`` and ``greedy`` are :func:`step_costs` and :func:`greedy_costs` on that map at that
+    c, one row per trajectories ('ql', 'aql'); ``judged`` is the larger of their
+    ``ratio_outside_failures``, the figure the verdict compares; ``blame_full_ns`` is one blame of
+    a full trace at that c, timed alone; ``by_c`` the accelerated agent's own trajectories on the
+    map at every c measured (c, ratio, ratio_outside_failures, blame_ns, pairs_per_blame,
+    blame_full_ns); ``by_map`` its trajectories on the other maps at that c (map, states,
+    plain_ns, bookkeeping_ns, ratio, ratio_outside_failures)."""
+
+    steps: pd.DataFrame
+    greedy: pd.DataFrame
+    judged: float
+    blame_full_ns: float
+    by_c: pd.DataFrame
+    by_map: pd.DataFrame
+
+
+def cost_summary(table: pd.DataFrame, map_name: str, c: int) -> CostSummary:
+    steps_all = step_costs(table)
+    here = steps_all[(steps_all["map"] == map_name) & (steps_all["c"] == c)]
+    if set(here["trajectories"]) != {"ql", "aql"}:
+        raise KeyError(f"data/cost.csv lacks the replays of both algorithms' trajectories on "
+                       f"{map_name} at c = {c}")
+    here = here.set_index("trajectories").loc[["aql", "ql"]]
+    greedy = greedy_costs(table)
+    greedy = greedy[(greedy["map"] == map_name) & (greedy["c"] == c)].set_index("trajectories")
+    blames = blame_costs(table).set_index("c")["blame_ns"]
+    own = steps_all[(steps_all["trajectories"] == "aql")]
+    by_c = own[own["map"] == map_name].sort_values("c")[
+        ["c", "ratio", "ratio_outside_failures", "blame_ns", "pairs_per_blame"]].reset_index(drop=True)
+    by_c["blame_full_ns"] = [float(blames.get(k, float("nan"))) for k in by_c["c"]]
+    by_map = own[(own["map"] != map_name) & (own["c"] == c)].sort_values("states")[
+        ["map", "states", "plain_ns", "bookkeeping_ns", "ratio", "ratio_outside_failures"]
+    ].reset_index(drop=True)
+    return CostSummary(here, greedy, float(here["ratio_outside_failures"].max()),
+                       float(blames.get(c, float("nan"))), by_c, by_map)
