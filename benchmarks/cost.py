@@ -1,6 +1,6 @@
 """What does the fail-value bookkeeping cost a training step? Section IV-B's cost claim, measured.
 
-    .venv/bin/python benchmarks/cost.py            # about two minutes on 2 quiet cores
+    .venv/bin/python benchmarks/cost.py            # about eight minutes on 2 busy cores
     .venv/bin/python benchmarks/cost.py --quick    # fewer seeds and repetitions (a smoke test)
 
 The paper: "Since QF does not update in every step, the computational cost of
