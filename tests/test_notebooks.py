@@ -77,6 +77,36 @@ def test_savefig_is_byte_identical(tmp_path):
     assert b"CreationDate" not in first.pdf.read_bytes()
 
 
+@pytest.mark.parametrize("name", ["fig5_q_values", "stochastic_alpha", "fig3_map"])
+def test_the_notebook_embeds_a_figure_smaller_at_its_size_with_its_alt_text(name, monkeypatch):
+    """show_figure embeds the committed figure as a palette PNG: its pixel size, colours within a
+    few levels of the file's, at most half its bytes, and the alt text; the file is untouched."""
+    import base64
+    import io
+
+    import IPython.display
+    from PIL import Image
+
+    from aql.notebook import FigurePaths, show_figure
+
+    png = ROOT / "figures" / f"{name}.png"
+    before = png.read_bytes()
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", shown.append)
+    show_figure(FigurePaths(png, png.with_suffix(".pdf")), alt="what the figure shows")
+    assert png.read_bytes() == before
+    (image,) = shown
+    bundle, metadata = image._repr_mimebundle_()  # what the notebook stores: base64 and its alt
+    data = base64.b64decode(bundle["image/png"])
+    assert metadata["image/png"]["alt"] == "what the figure shows"
+    assert len(data) <= len(before) / 2, (len(data), len(before))
+    original = np.asarray(Image.open(png).convert("RGB"), dtype=int)
+    embedded = np.asarray(Image.open(io.BytesIO(data)).convert("RGB"), dtype=int)
+    assert embedded.shape == original.shape
+    difference = np.abs(embedded - original)
+    assert difference.mean() < 1.0 and np.percentile(difference, 99.9) <= 48
+
+
 def test_write_data_writes_csv_and_sidecar(tmp_path):
     table = pd.DataFrame({"episode": [1, 2], "value": [0.5, 0.25]})
     path = write_data("check", table, {"n_seeds": 3}, str(tmp_path))

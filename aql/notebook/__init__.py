@@ -145,10 +145,39 @@ def savefig(fig, name: str, output_dir: str = "", dpi: int = 150) -> FigurePaths
 
 def show_figure(paths: FigurePaths, alt: str):
     """Display a figure's PNG in the notebook with ``alt`` as its text alternative (what a reader
-    who cannot see it should know: what is plotted, what it shows)."""
+    who cannot see it should know: what is plotted, what it shows).
+
+    The notebook embeds :func:`embedded_png` of the file, the same pixels in a palette of 256
+    colours, about a third of the bytes; ``figures/`` keeps the file as written."""
     from IPython.display import Image, display
 
-    display(Image(filename=str(paths.png), alt=alt))
+    display(Image(data=embedded_png(paths.png), format="png", alt=alt))
+
+
+EMBED_COLOURS = 256
+
+
+def embedded_png(path: Path) -> bytes:
+    """The PNG at ``path`` as a notebook embeds it: the same size in pixels, quantised to a
+    palette of :data:`EMBED_COLOURS` colours (median cut, no dithering, which would only add
+    noise to flat plot colours), written by Pillow with ``optimize``: a figure's anti-aliased
+    edges and colour maps lose nothing a reader sees, and the base64 in the notebook shrinks about
+    threefold (a notebook's bytes were 86% PNG). Deterministic for a given Pillow."""
+    import io
+
+    from PIL import Image
+
+    with Image.open(path) as image:
+        image.load()
+        if image.mode == "RGBA" and image.getextrema()[3][0] < 255:  # see-through: keep alpha
+            palette = image.quantize(EMBED_COLOURS, method=Image.Quantize.FASTOCTREE,
+                                     dither=Image.Dither.NONE)
+        else:
+            palette = image.convert("RGB").quantize(EMBED_COLOURS, method=Image.Quantize.MEDIANCUT,
+                                                    dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    palette.save(out, format="PNG", optimize=True)
+    return out.getvalue()
 
 
 PROGRESS_FILE_VARIABLE = "AQL_PROGRESS_FILE"
