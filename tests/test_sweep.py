@@ -230,6 +230,18 @@ def test_a_partition_damaged_after_the_check_is_recomputed_when_read(tmp_path, s
     pd.testing.assert_frame_equal(table_of(store), small_reference, check_exact=True)
 
 
+def test_the_table_of_every_run_carries_no_partition_footer(tmp_path):
+    """The first partition's task key, seeds and checksums would otherwise ride along in the
+    combined table's schema, as if they described it."""
+    import pyarrow.parquet as pq
+
+    sweep = engine.run_sweep(parse_spec(SMALL), tmp_path / "store", jobs=1)
+    path, rows = engine.write_runs(sweep)
+    metadata = pq.read_schema(path).metadata or {}
+    assert rows == len(table_of(tmp_path / "store")) > 0
+    assert not any(key.startswith(b"aql_") for key in metadata), sorted(metadata)
+
+
 # --- the lock ------------------------------------------------------------------------------------
 
 def test_a_second_writer_is_refused(tmp_path):

@@ -561,6 +561,9 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
     try:
         for _, table in sweep.task_tables():
             table = table.drop_columns([c for c in table.column_names if c.startswith("episode_")])
+            # A partition's footer (its task key, seeds, checksums) describes that partition
+            # alone: the table of every run carries none of it.
+            table = table.replace_schema_metadata(None)
             pending.append(nan_to_null(table))  # partitions written before nulls were used
             pending_rows += table.num_rows
             rows += table.num_rows
