@@ -120,12 +120,19 @@ def _tau_floor(ax, episode: int) -> None:
                 xytext=(3, -3), textcoords="offset points", va="top", fontsize=6.5, color="#777777")
 
 
-def _finish(fig: plt.Figure, axes, n: int, legend_height: float) -> plt.Figure:
-    """Blank the panels past the n-th; one legend along the bottom, from the first panel."""
+LEGEND_COLUMNS = 2  # the readings' labels are long: two to a row stay inside the figure
+LEGEND_ROW_INCHES = 0.2
+
+
+def _finish(fig: plt.Figure, axes, n: int) -> plt.Figure:
+    """Blank the panels past the n-th; one legend along the bottom, from the first panel, with
+    the room its rows take kept free of the panels."""
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.legend(handles, labels, loc="lower center", ncol=LEGEND_COLUMNS, fontsize=8, frameon=False)
+    rows = -(-len(labels) // LEGEND_COLUMNS)
+    legend_height = (rows * LEGEND_ROW_INCHES + 0.1) / fig.get_figheight()
     fig.tight_layout(rect=(0, legend_height, 1, 1))
     return fig
 
@@ -162,7 +169,7 @@ def plot_learning_curves(lengths: pd.DataFrame, success: pd.DataFrame, panels: l
         ax.set_xlabel("episode", fontsize=8)
         ax.set_title(panel["title"], fontsize=9, loc="left")
         ax.tick_params(labelsize=7)
-    return _finish(fig, axes, n, legend_height=0.05)
+    return _finish(fig, axes, n)
 
 
 def plot_convergence(converged: pd.DataFrame, panels: list[dict]) -> plt.Figure:
@@ -188,7 +195,7 @@ def plot_convergence(converged: pd.DataFrame, panels: list[dict]) -> plt.Figure:
         ax.tick_params(labelsize=7)
     for row in axes:
         row[0].set_ylabel("share of runs converged by then", fontsize=8)
-    return _finish(fig, axes, n, legend_height=0.06)
+    return _finish(fig, axes, n)
 
 
 def plot_training_failures(fails: pd.DataFrame, panels: list[dict]) -> plt.Figure:
@@ -215,7 +222,7 @@ def plot_training_failures(fails: pd.DataFrame, panels: list[dict]) -> plt.Figur
         ax.set_ylabel("fail moves so far (log scale)", fontsize=8)
         ax.set_title(panel["title"], fontsize=9, loc="left")
         ax.tick_params(labelsize=7)
-    return _finish(fig, axes, n, legend_height=0.06)
+    return _finish(fig, axes, n)
 
 
 # --- text alternatives ---------------------------------------------------------------------

@@ -9,6 +9,8 @@ paper's deterministic world, one world whatever the model.
 
 from __future__ import annotations
 
+import textwrap
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -41,6 +43,10 @@ def _cell(table: pd.DataFrame, **match) -> pd.DataFrame:
     return table[mask]
 
 
+CURVES_LEGEND_INCHES = 0.35  # the legend's row above the panels
+CURVES_TITLE_INCHES = 0.3  # the title's, below the legend
+
+
 def plot_curves(curves: pd.DataFrame, references: pd.DataFrame, reading: str, maps, worlds,
                 quantity: str = "success", optimum: dict | None = None, min_runs: int = 5,
                 title: str = "", q_star_column: str = "q_star_success"):
@@ -51,7 +57,12 @@ def plot_curves(curves: pd.DataFrame, references: pd.DataFrame, reading: str, ma
     panels the map's shortest fail-free path (``optimum``: map -> actions). ``q_star_column``:
     the references' column for the greedy policy over Q* (the reading's own fail rule)."""
     n_rows, n_cols = len(maps), len(worlds)
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(1.75 * n_cols + 1.2, 1.55 * n_rows + 1.3),
+    # In inches: the panels (at least a label's worth of height, for one map alone), the legend
+    # and title above them, the episode axis below.
+    top = CURVES_LEGEND_INCHES + (CURVES_TITLE_INCHES if title else 0.0)
+    panels = max(1.55 * n_rows, 2.3)
+    height = panels + top + 0.75
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(1.75 * n_cols + 1.2, height),
                              sharex=True, sharey=True, squeeze=False)
     column = "success_mean" if quantity == "success" else "steps_mean"
     groups = {key: rows.sort_values("episode") for key, rows in
@@ -106,12 +117,14 @@ def plot_curves(curves: pd.DataFrame, references: pd.DataFrame, reading: str, ma
         ylabel = ("mean length of the greedy runs that reach a goal (actions, log scale)\n"
                   f"mean over the seeds with one, drawn where at least {min_runs} seeds have one")
     fig.supxlabel("episode", fontsize=9)
-    fig.supylabel(ylabel, fontsize=9)
+    # wrapped to the panels' height (about 0.075 in per character at 9 pt)
+    fig.supylabel("\n".join(textwrap.fill(line, int(panels / 0.075)) for line in ylabel.split("\n")),
+                  fontsize=9)
     fig.legend(handles=handles, loc="upper center", ncol=len(handles), fontsize=8, frameon=False,
                bbox_to_anchor=(0.5, 1.0))
     if title:
-        fig.suptitle(title, fontsize=10, y=0.962)
-    fig.tight_layout(rect=(0.01, 0.0, 1.0, 0.95))
+        fig.suptitle(title, fontsize=10, y=1.0 - CURVES_LEGEND_INCHES / height, va="top")
+    fig.tight_layout(rect=(0.01, 0.0, 1.0, 1.0 - top / height))
     return fig
 
 
