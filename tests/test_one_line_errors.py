@@ -147,6 +147,14 @@ def test_a_local_cluster_listens_on_localhost_only(monkeypatch):
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         workers = client.scheduler_info()["workers"]
         assert workers and all(address.startswith("tcp://127.0.0.1:") for address in workers)
+        # the quieter diagnostics reach the worker processes, and the client's own config is back
+        import dask
+
+        from aql.runs.distributed import LOCAL_CLUSTER_CONFIG
+
+        seen = client.run(lambda: {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG})
+        assert list(seen.values()) == [LOCAL_CLUSTER_CONFIG]
+        assert dask.config.get("distributed.worker.profile.enabled") is True
     finally:
         client.close()
         cluster.close()

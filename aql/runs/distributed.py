@@ -32,6 +32,18 @@ from urllib.parse import urlsplit
 NO_WORKER_SECONDS = 120.0
 NO_WORKER_VARIABLE = "AQL_DASK_NO_WORKER_SECONDS"
 SCHEMES = ("tcp", "tls")
+# A LocalCluster shares the cores its workers compute on with its scheduler, nannies and their
+# event loops: without the statistical profiler (a stack sample every 10 ms in each worker) and
+# with health checks once a second instead of every 20 ms, that overhead stays small. Diagnostics
+# only; what the workers compute is the same.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+WORKER_CHECK_SECONDS = 1.0  # how often the client asks the scheduler whether a worker is connected
+POLL_SECONDS = 0.02  # the client's sleep while no task has finished
 
 
 def check_scheduler(address: str) -> None:
@@ -66,8 +78,11 @@ def connect(scheduler: str, jobs: int):
 
     check_scheduler(scheduler)
     if scheduler == "local":
-        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+        import dask
+
+        with dask.config.set(LOCAL_CLUSTER_CONFIG):  # the worker processes take it at their start
+            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None, silence_logs=40)
         return Client(cluster), cluster
     if scheduler.startswith("tls://"):
         check_tls_config(scheduler)
@@ -120,29 +135,38 @@ def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprin
 def _gather(client, futures, scheduler: str, total: int, progress, stored=None) -> None:
     """Wait for every future, reporting runs as tasks finish (and ``stored(key)`` as each task's
     partition is in place); StoreError if no worker has been connected for
-    :func:`no_worker_seconds`."""
-    from distributed import wait
+    :func:`no_worker_seconds`.
+
+    Finished futures come from one ``as_completed`` (each seen once), and the scheduler is asked
+    about its workers at most every :data:`WORKER_CHECK_SECONDS`: waiting on the whole pending set
+    after every task, and asking after every task, cost the client and the scheduler time that
+    grew with the square of the tasks, on the cores the workers compute on."""
+    from distributed import as_completed
 
     from .store import StoreError
 
     limit = no_worker_seconds()
-    pending, done_runs, done_tasks = set(futures), 0, 0
-    last_worker = time.monotonic()
-    while pending:
-        try:
-            finished, pending = wait(pending, timeout=min(5.0, limit), return_when="FIRST_COMPLETED")
-        except TimeoutError:
-            finished = set()
-        for future in finished:
+    check_every = min(WORKER_CHECK_SECONDS, limit / 4)
+    finished = as_completed(futures)
+    done_runs = done_tasks = 0
+    last_worker = last_check = time.monotonic()
+    while not finished.is_empty():
+        batch = finished.next_batch(block=False)
+        for future in batch:
             key, runs, _ = future.result()
             done_runs += runs
             done_tasks += 1
             progress(done_runs, total)
             if stored is not None:
                 stored(key)
-        if client.scheduler_info().get("workers"):
-            last_worker = time.monotonic()
-        elif pending and time.monotonic() - last_worker > limit:
-            raise StoreError(f"--scheduler {scheduler}: no Dask worker connected for {limit:.0f} "
-                             f"s; {done_tasks} of {len(futures)} tasks are done and kept in the "
-                             "store: start workers and rerun")
+        now = time.monotonic()
+        if now - last_check >= check_every:
+            last_check = now
+            if client.scheduler_info().get("workers"):
+                last_worker = now
+            elif now - last_worker > limit:
+                raise StoreError(f"--scheduler {scheduler}: no Dask worker connected for {limit:.0f} "
+                                 f"s; {done_tasks} of {len(futures)} tasks are done and kept in the "
+                                 "store: start workers and rerun")
+        if not batch:
+            time.sleep(POLL_SECONDS)
