@@ -433,3 +433,14 @@ def test_the_spec_files_name_the_readings_the_ledger_uses():
                     {"q_normal_on_fail": True, "greedy_values": "normal"}):
         src.reading_named("readings_reconstruction", **options)
     assert (SWEEPS_DIR / "map_ensemble.yaml").is_file()
+
+
+def test_depends_by_share_counts_each_band_by_hand():
+    """Five weighed rows and one without a share: 0.95 -> 90% or more; 0.9 (the edge) too; 0.52 ->
+    50-90%; 0.16 and 0.1 (the edge) -> 10-50%; 0.02 -> below 10%; NaN is not counted."""
+    from aql.notebook.readme import depends_by_share
+
+    rows = pd.DataFrame({"p_holds_given_ql": [0.16, 0.95, np.nan, 0.52, 0.9, 0.02, 0.1]})
+    assert depends_by_share(rows) == {"90% or more": 2, "50-90%": 1, "10-50%": 2, "below 10%": 1}
+    assert depends_by_share(rows.iloc[:0]) == {"90% or more": 0, "50-90%": 0, "10-50%": 0,
+                                               "below 10%": 0}

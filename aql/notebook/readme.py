@@ -79,7 +79,32 @@ def claims_summary() -> str:
                       "so their verdict is no evidence about the paper: "
                       + ", ".join(f"{int(by_verdict[v])} {v}" for v in verdicts if v in by_verdict)
                       + "); the ledger's column `by_construction` marks them."]
+    depends = ledger[ledger["verdict"] == "depends on an open reading"]
+    buckets = depends_by_share(depends)
+    if len(depends):
+        weighed = sum(buckets.values())
+        lines += ["", f"Of the {len(depends)} that depend on an open reading, {weighed} are weighed over the "
+                      "inference's worlds (the table below); given Q-learning's numbers they hold in "
+                      + ", ".join(f"{label} of the posterior: {n}" for label, n in buckets.items())
+                      + f". The other {len(depends) - weighed} depend on a reading or a map the inference does "
+                      "not weigh; their notes name where they hold and where not."]
     return "\n".join(lines)
+
+
+SHARE_BUCKETS = ((0.9, "90% or more"), (0.5, "50-90%"), (0.1, "10-50%"), (0.0, "below 10%"))
+
+
+def depends_by_share(ledger: pd.DataFrame) -> dict[str, int]:
+    """How many of ``ledger``'s rows hold in each band of :data:`SHARE_BUCKETS` of the posterior
+    given Q-learning's numbers (``p_holds_given_ql``; a band takes its lower edge); rows without
+    the share (not weighed over the worlds) are not counted."""
+    shares = pd.to_numeric(ledger["p_holds_given_ql"], errors="coerce").dropna()
+    counts = {}
+    upper = float("inf")
+    for lower, label in SHARE_BUCKETS:
+        counts[label] = int(((shares >= lower) & (shares < upper)).sum())
+        upper = lower
+    return counts
 
 
 def _share(row, weighting: str) -> str:
