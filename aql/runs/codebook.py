@@ -91,6 +91,9 @@ STOCHASTIC = {
     },
 }
 PER_RUN = ("stochastic_measures.parquet", "stochastic_examples.parquet")  # those with a seed column
+# Tables with the same columns as a table above, from another study (the favoured reading's).
+SAME_AS = {"stochastic_favoured_curves.parquet": "stochastic_curves.parquet",
+           "stochastic_favoured_measures.parquet": "stochastic_measures.parquet"}
 
 
 def _options() -> dict[str, tuple[str, str]]:
@@ -118,6 +121,7 @@ def run_columns() -> dict[str, tuple[str, str]]:
 
 def documented(table: str) -> dict[str, tuple[str, str]]:
     """The columns the codebook documents for the committed table named ``table``."""
+    table = SAME_AS.get(table, table)
     if table in STOCHASTIC:
         columns = run_columns()
         seed = {"seed": columns["seed"]} if table in PER_RUN else {}
@@ -162,7 +166,9 @@ def render() -> str:
         "## Per-run tables: one row per run",
         "",
         "`data/sweeps/factorial_ensemble.parquet`, `factorial_reconstruction.parquet`,",
-        "`map_ensemble.parquet`, `statistics.parquet`, `stochastic.parquet`, written by the sweep",
+        "`map_ensemble.parquet`, `statistics.parquet`, `stochastic.parquet`, `stochastic_favoured.parquet`",
+        "and the inference's `inference_stage_one.parquet`, `inference_stage_two.parquet`,",
+        "`inference_screen.parquet`, written by the sweep",
         "engine (`aql sweep SPEC --table FILE`, or `python -m aql.analysis.statistics study`). First",
         "who the run is, then every option of its `Config`, then what it did. `<s>` and `<a>` stand",
         "for a tracked pair's state and action (the study's `tracked_pairs`; by default the paper's",
@@ -171,7 +177,11 @@ def render() -> str:
         *_table(run_columns()),
     ]
     for table, own in STOCHASTIC.items():
-        lines += ["", f"## `data/sweeps/{table}`", "",
+        also = [other for other, same in SAME_AS.items() if same == table]
+        lines += ["", f"## `data/sweeps/{table}`"
+                  + "".join(f" and `{other}`" for other in also), "",
+                  *(["`" + "`, `".join(also) + "`: the same columns, from the study under the reading "
+                     "the inference favours (`data/sweeps/stochastic_favoured.yaml`).", ""] if also else []),
                   "Written by `python -m aql.analysis.stochastic` (`make study-stochastic`) from the "
                   "stochastic study's store: the grid point's columns "
                   f"({', '.join(f'`{c}`' for c in POINT_COLUMNS)}, as above)"
