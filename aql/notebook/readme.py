@@ -87,7 +87,7 @@ def claims_summary() -> str:
                       "inference's worlds (the table below); given Q-learning's numbers they hold in "
                       + ", ".join(f"{label} of the posterior: {n}" for label, n in buckets.items())
                       + f". The other {len(depends) - weighed} depend on a reading or a map the inference does "
-                      "not weigh; their notes name where they hold and where not."]
+                      "not weigh; their rows in the claims table below give what was measured under each reading or map."]
     return "\n".join(lines)
 
 
