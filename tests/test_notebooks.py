@@ -341,3 +341,60 @@ def test_table_numbers_show_counts_as_integers():
 
     assert table_number(720.0) == "720" and table_number(0.144917123) == "0.144917"
     assert table_number(float("nan")) == "nan" and table_number(-3.0) == "-3"
+
+
+def test_figure_world_zero_is_the_reconstruction_and_k_the_saved_cell():
+    """A figure notebook's ``world``: 0 the reconstruction under the defaults; k the inference's cell of
+    rank k, its readings split into those both algorithms share (#3, #9) and the accelerated one's."""
+    import aql
+    from aql.analysis.inference import consistent_readings
+    from aql.notebook import figure_world
+    from aql.paths import MAPS_DIR
+
+    zero = figure_world(0)
+    assert (zero.map_file, zero.suffix, zero.shared, zero.accelerated) == (
+        "aql/maps/fig3_reconstruction.txt", "", {}, {})
+    one = figure_world(1)
+    # the header of aql/maps/consistent/consistent_1_scattered_180.txt, split by hand
+    assert (one.map_file, one.map_name, one.suffix) == (
+        "aql/maps/consistent/consistent_1_scattered_180.txt", "scattered_180", "_world1")
+    assert one.shared == {"fail_ends_episode": True, "max_steps": 10000, "max_steps_is_failure": False}
+    assert one.accelerated == {"blamed_pairs": "l+1", "greedy_values": "normal", "p_fail_decay": 1.0,
+                               "q_fail_tau": "current", "q_normal_on_fail": True, "reblame": "replace"}
+    assert (one.grid.cells == aql.load_map(MAPS_DIR / "consistent" / "consistent_1_scattered_180.txt").cells).all()
+    saved = len(consistent_readings(MAPS_DIR / "consistent"))
+    with pytest.raises(ParameterError, match=rf"world must be in \[0, {saved}\].*got {saved + 1}"):
+        figure_world(saved + 1)
+    with pytest.raises(ParameterError, match="world must be an int >= 0, got -1"):
+        figure_world(-1)
+
+
+def test_a_figure_notebook_runs_in_a_drawn_world_beside_the_reconstruction(tmp_path):
+    """fig5 with -p world 1: the world's map and reading, outputs named _world1 (the reconstruction's
+    names untouched), the move into a fail state found on that map, the verdict naming the world."""
+    result = subprocess.run(
+        [sys.executable, "-m", "aql", "reproduce", "fig5_q_values", "-p", "world", "1", "-p", "n_seeds", "6",
+         "-p", "include_q_normal_on_fail", "False", "--output-dir", str(tmp_path)],
+        capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert result.returncode == 0, result.stderr
+    data = tmp_path / "data"
+    assert not (data / "fig5_q_values.csv").exists() and (tmp_path / "figures" / "fig5_q_values_world1.png").exists()
+    pairs = pd.read_csv(data / "fig5_q_values_world1_pairs.csv").set_index("pair")
+    # on consistent_1 the start's east neighbour is a fail cell (its bottom row reads "SF...")
+    assert pairs.loc["Q(1,1)", "next state is"] == "fail state"
+    sidecar = json.loads((data / "fig5_q_values_world1_pairs.json").read_text())
+    assert sidecar["parameters"]["map"] == "aql/maps/consistent/consistent_1_scattered_180.txt"
+    # its reading of the accelerated algorithm's training (#4 alternative) is run although not asked for
+    assert set(pd.read_csv(data / "fig5_q_values_world1_never_updated.csv")["variant"]) == {"ql", "aql", "aql_qnof"}
+    verdict = (data / "fig5_q_values_world1_verdict.md").read_text()
+    assert verdict.startswith("**In the inference's consistent world 1, map `scattered_180`")
+    assert "is the row `aql_qnof`" in verdict and "Q(1,1), shows what each algorithm" in verdict
+
+
+def test_fig6_refuses_readings_that_contradict_the_world(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "aql", "reproduce", "fig6_optimal_path", "-p", "world", "1", "-p", "greedy_values",
+         "normal", "-p", "n_seeds", "0", "--output-dir", str(tmp_path)],
+        capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert result.returncode != 0
+    assert "world 1 brings its own readings of #4 and #10" in result.stderr

@@ -189,7 +189,8 @@ def fig3_map(checks: pd.DataFrame, avoidance: pd.DataFrame, enterable: list[int]
 def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_pairs: list[str],
                   goal_entries: list[str], beside_fail: list[int], beside_unreachable: list[int],
                   fail_under_goals: bool, fail_pair: str, one_fail_update: float, tau_min: float,
-                  q_init: float, tolerance: float, shortest: int, paper: dict) -> Verdict:
+                  q_init: float, tolerance: float, shortest: int, paper: dict,
+                  map_label: str = "our reconstruction") -> Verdict:
     """Which pairs are never updated, what the values converge to and which algorithm gets there
     first. ``never``: the summaries of :func:`aql.figures.fig5.pair_summaries` (variants 'ql',
     'aql' and optionally 'aql_qnof'); ``pairs``: the pair table of the notebook (``pair``,
@@ -198,7 +199,8 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
     ``paper_pairs``: the pairs the paper says Q-learning never visited; ``goal_entries`` the
     moves into a goal from a reachable state, ``beside_fail`` / ``beside_unreachable`` the other
     cells next to a goal; ``fail_pair`` a move into a fail state; ``one_fail_update`` its QN after
-    one update of eq. (1); ``paper``: :data:`aql.analysis.convergence.PAPER`."""
+    one update of eq. (1), ``None`` if no reachable cell has one; ``paper``:
+    :data:`aql.analysis.convergence.PAPER`; ``map_label``: the map, as the text names it."""
     f = Facts()
     rows = never.set_index(["variant", "pair"])
     n_seeds = f.add("seeds", int(never["seeds"].iloc[0]), "seeds per algorithm")
@@ -264,10 +266,9 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
         map_text.append(f"every path of {length - 1} actions or fewer takes {p} (the shortest that avoids it "
                         f"has {length}), and {short} of Q-learning's {n_seeds} final greedy paths are that short")
     if map_text:
-        text += ("\n\n**Two of these findings are the map's, not the learners'** (the Fig. 3 notebook): on our "
-                 "reconstruction " if len(map_text) > 1 else
-                 "\n\n**One of these findings is the map's, not the learners'** (the Fig. 3 notebook): on our "
-                 "reconstruction ") + "; ".join(map_text) + ". The paper's remark cannot hold of "
+        text += (f"\n\n**{'Two' if len(map_text) > 1 else 'One'} of these findings "
+                 f"{'are' if len(map_text) > 1 else 'is'} the map's, not the learners'** (the Fig. 3 notebook): on "
+                 f"{map_label} ") + "; ".join(map_text) + ". The paper's remark cannot hold of "
         paper_length = f.add("paper_ql_path_length", paper["ql"]["final_greedy_steps"],
                              "the paper: actions of Q-learning's final path")
         text += ("these pairs" if len(map_text) > 1 else "this pair") + (
@@ -301,6 +302,15 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
                  f"ends at {v['aql_final_median']:.3g} ({v['aql_converged']} seeds converged).")
     else:
         text += "\n\n**What the values converge to.**"
+    if fail_pair is None:
+        text += " No cell an episode can reach has a move into a fail state on this map."
+    else:
+        text += _fail_move(f, row, fail_pair, one_fail_update, tau_min, q_init, n_seeds)
+    return _fig5_speed(f, text, pairs, paper_pairs, row, frames, paper)
+
+
+def _fail_move(f, row, fail_pair, one_fail_update, tau_min, q_init, n_seeds) -> str:
+    """Fig. 5's verdict on the move into a fail state: what each algorithm's QN learns there."""
     fq, fa = row("ql", fail_pair), row("aql", fail_pair)
     w = {k: f.add(f"{k}_{fail_pair}", val, m) for k, val, m in (
         ("ql_final_median", fq["final_q_median"], "Q-learning's final QN of the fail move, median"),
@@ -313,7 +323,7 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
         ("aql_never_updated", int(fa["never_updated"]), "accelerated seeds that never update it"))}
     f.add("tau_min", tau_min, "the last temperature of eq. (6)")
     f.add("q_init", q_init, "initial QN")
-    text += (f" The move into a fail state, {fail_pair}, shows what each algorithm's QN learns from a failure: "
+    return (f" The move into a fail state, {fail_pair}, shows what each algorithm's QN learns from a failure: "
              f"Q-learning's QN there ends at median {w['ql_final_median']:.3g} (optimal {w['optimal']:.3g}; one "
              f"update of eq. (1) from {q_init:g} gives {w['one_update']:.0f}, and Q-learning updates the pair a "
              f"median {w['ql_updates_median']:.0f} time(s) per seed, so {w['ql_converged']} seeds converge); a "
@@ -322,6 +332,9 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
              f"(METHOD.md #4), keeps QN at {w['aql_final_median']:.3g} there (never updated in "
              f"{w['aql_never_updated']}/{n_seeds} seeds) and leaves the fail value to QF alone.")
 
+
+def _fig5_speed(f, text, pairs, paper_pairs, row, frames, paper) -> Verdict:
+    """Fig. 5's verdict on which algorithm's values converge in fewer episodes."""
     def compare(variant):
         faster, slower, margins, left_out = [], [], [], []
         for p in pairs["pair"]:
@@ -396,6 +409,27 @@ def _updates_column(pair: str) -> str:
     """'updates_394_1' of 'Q(394,1)'."""
     state, action = pair.removeprefix("Q(").removesuffix(")").split(",")
     return f"updates_{state}_{action}"
+
+
+def in_world(verdict: Verdict, world, world_row: str) -> Verdict:
+    """A figure notebook's verdict in a drawn world (:func:`aql.notebook.figure_world`, rank >= 1):
+    a first paragraph names the world and the row that runs its own reading of the accelerated
+    algorithm; in the reconstruction (rank 0) the verdict as it is."""
+    if world.rank == 0:
+        return verdict
+    from .inference import describe_reading
+
+    shared = describe_reading(world.shared)
+    text = (f"**In {world.label}, not on our reconstruction.** Both algorithms run on the map `{world.map_name}` "
+            f"(`{world.map_file}`) under this world's readings of #3 and #9 ({shared}). \"Default readings\" below "
+            "means METHOD.md's defaults for the accelerated algorithm's own options (#4 to #10) on this map; this "
+            f"world's own reading of them ({describe_reading(world.accelerated)}) is the row `{world_row}`.\n\n")
+    facts = pd.concat([pd.DataFrame([
+        {"fact": "world", "value": _cell(world.rank), "meaning": "the inference's consistent cell run (0: the reconstruction)"},
+        {"fact": "world_map", "value": world.map_name, "meaning": "its map"},
+        {"fact": "world_row", "value": world_row, "meaning": "the row that runs its reading of the accelerated algorithm"},
+    ]), verdict.facts], ignore_index=True)
+    return Verdict(text + verdict.text, facts)
 
 
 # --- Fig. 6: the final greedy path --------------------------------------------------------
@@ -642,7 +676,8 @@ def fig2_traces(runs: dict, blame: pd.DataFrame, n_checked: int, context: pd.Dat
 # --- Fig. 4: the learning curve -----------------------------------------------------------
 
 def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFrame, mechanism: dict,
-                        paper: dict, optimum: int, gamma: float, goal_reward: float) -> Verdict:
+                        paper: dict, optimum: int, gamma: float, goal_reward: float,
+                        reconstruction: bool = True) -> Verdict:
     """Q-learning and the accelerated algorithm against the paper's single run, the #4 alternative,
     and the "total received reward". ``per_seed``: :func:`aql.analysis.convergence.per_seed` rows
     of every reading (column ``reading``: 'ql', 'aql', 'aql_qnof', optionally
@@ -650,7 +685,8 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
     ``convergence_episode_first_goal``; ``last_fail_episode``); ``heads``: reading ->
     (:func:`aql.analysis.convergence.headline` row by 'stable', by 'first_goal'); ``reward``:
     one row per reading 'ql', 'aql', 'aql_qnof' (the notebook's reward table); ``mechanism``:
-    ``blamed_weight``, ``ql_fail_weight``, ``k_detour``, ``tau_min``."""
+    ``blamed_weight``, ``ql_fail_weight``, ``k_detour``, ``tau_min``; ``reconstruction``: whether
+    the map is our reconstruction of Fig. 3 (else a drawn world's, :func:`in_world`)."""
     f = Facts()
     s = {name: per_seed[per_seed["reading"] == name] for name in per_seed["reading"].unique()}
     s_ql, s_aql, s_var = s["ql"], s["aql"], s.get("aql_qnof", per_seed.iloc[:0])
@@ -682,7 +718,7 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
             f"{ql_by_paper} of our {n_seeds} seeds converge by episode {p_ql_ep} (earliest: {_f0(ql_earliest)}). ")
     text += ("The paper's run would be an early draw of ours." if ql_by_paper > 0 else
              "The paper's run is earlier than every one of ours, more than seed-to-seed spread explains. A "
-             "possible cause (a hypothesis, not tested here) is the reconstructed map (METHOD.md #1: where the "
+             f"possible cause (a hypothesis, not tested here) is the {'reconstructed ' if reconstruction else ''}map (METHOD.md #1: where the "
              "fail cells lie sets how long the random walk takes to find the goal), or a reading of the protocol "
              "we do not share (#14, #18).")
     text += (f" Its last training episode that ends in a fail state is at median episode {_f0(ql_last_fail)} "
@@ -706,9 +742,10 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
             f"τ = {tau_min:g}. ")
     if aql_reach == 0:
         text += ("On this map the paper's claim that the proposed algorithm converges faster is therefore not "
-                 "reproduced under our default readings. Our hypothesis for why: the accelerated agent's walk keeps "
-                 "ending in the fail walls and never crosses them to the goal (the Fig. 2 notebook counts where the "
-                 "failed training episodes of one run end).")
+                 "reproduced under our default readings." + (
+                     " Our hypothesis for why: the accelerated agent's walk keeps ending in the fail walls and never "
+                     "crosses them to the goal (the Fig. 2 notebook counts where the failed training episodes of one "
+                     "run end)." if reconstruction else ""))
     else:
         aql_conv = f.add("aql_convergence_median", h_aql["convergence_median"],
                          "accelerated: convergence episode, median")

@@ -29,6 +29,7 @@ VARIANT_STYLE = {
         "color": "#d35400", "linestyle": "--",
     },
 }
+VARIANT_STYLE["aql_qnof_greedy_normal"] = VARIANT_STYLE["aql_qnof_greedy_qn"]  # the Fig. 4 notebook's name
 STYLES = {**ALGORITHM_STYLE, **VARIANT_STYLE}
 
 
@@ -66,8 +67,9 @@ def _paper_marks(ax, paper: dict, on_curve: bool = True) -> None:
                         textcoords="offset points", fontsize=7, color=style["color"])
 
 
-def _annotate_example(ax, run: pd.DataFrame, color: str, text: str, cap: int, side: str) -> None:
-    """Mark where the example run's greedy length settles, with a short text beside it."""
+def _annotate_example(ax, run: pd.DataFrame, color: str, text: str, cap: int, side: str, lift: int = 22) -> None:
+    """Mark where the example run's greedy length settles, with a short text beside it (on ``side``,
+    unless that runs off the axes: then on the other), ``lift`` points above it."""
     steps = run["greedy_steps"].to_numpy()
     episodes = run["episode"].to_numpy()
     if steps[-1] >= cap:
@@ -79,8 +81,12 @@ def _annotate_example(ax, run: pd.DataFrame, color: str, text: str, cap: int, si
     x, y = episodes[at], steps[at]
     ax.plot(x, y, marker="o", markersize=5, markerfacecolor="white", markeredgecolor=color,
             markeredgewidth=1.3, zorder=6)
+    if side == "left" and x < 0.3 * episodes[-1]:
+        side = "right"
+    elif side == "right" and x > 0.7 * episodes[-1]:
+        side = "left"
     dx = 10 if side == "right" else -10
-    ax.annotate(text, (x, y), xytext=(dx, 22), textcoords="offset points", fontsize=7.5,
+    ax.annotate(text, (x, y), xytext=(dx, lift), textcoords="offset points", fontsize=7.5,
                 color=color, ha="left" if side == "right" else "right", va="bottom",
                 arrowprops={"arrowstyle": "-", "color": color, "linewidth": 0.7})
 
@@ -122,6 +128,7 @@ def plot_learning_curve(
     example_seed: int = 0,
     n_seeds: int | None = None,
     example_notes: dict | None = None,
+    world: str = "",
 ):
     """The learning graph of Fig. 4 and the spread over seeds.
 
@@ -131,7 +138,8 @@ def plot_learning_curve(
     with ``greedy_steps`` of the example seed. Variants are 'ql', 'aql'
     (the paper's two curves) and optionally 'aql_qnof'. ``paper`` is
     :data:`aql.analysis.convergence.PAPER`. ``example_notes`` maps a variant to a short
-    text written beside its curve in (a), e.g. our convergence episode.
+    text written beside its curve in (a), e.g. our convergence episode. ``world``: the map, when
+    it is not our reconstruction (a drawn world, named in the title).
     """
     variants = [v for v in STYLES if v in set(curves["variant"])]
     fig, axes = plt.subplots(
@@ -142,7 +150,7 @@ def plot_learning_curve(
     notes = example_notes or {}
     width = lambda v: 1.1 if v in VARIANT_STYLE else 1.7
 
-    for v in variants:
+    for i, v in enumerate(variants):
         run = example[example["variant"] == v].sort_values("episode")
         style = _style(v)
         ax_a.plot(run["episode"], run["greedy_steps"], color=style["color"],
@@ -150,7 +158,7 @@ def plot_learning_curve(
                   zorder=3 if v == "aql" else 2)
         if v in notes:
             _annotate_example(ax_a, run, style["color"], notes[v], cap,
-                              "left" if v in VARIANT_STYLE else "right")
+                              "left" if v in VARIANT_STYLE else "right", lift=22 + 14 * max(0, i - 2))
     _log_axis(ax_a, cap, optimum)
     _paper_marks(ax_a, paper)
     ax_a.set_title(f"(a) one run (seed {example_seed}), as the paper shows", fontsize=10, loc="left")
@@ -193,9 +201,11 @@ def plot_learning_curve(
                          f"{c['convergence_episode']} with {c['final_greedy_steps']} actions")
         for a, c in paper.items()
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=7.5, frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncol=2 if len(variants) <= 3 else 1, fontsize=7.5,
+               frameon=False)
     fig.suptitle(
-        "Fig. 4: learning graph between conventional Q-learning and the proposed algorithm\n"
+        "Fig. 4: learning graph between conventional Q-learning and the proposed algorithm"
+        + (f"\nin {world}" if world else "") + "\n"
         f"greedy run after each episode; a run that enters a fail state or loops counts as {cap}\n"
         "(METHOD.md #11); stars and dashed verticals: the paper's claims",
         fontsize=10,

@@ -97,6 +97,7 @@ def plot_q_values(
     example_seed: int = 0,
     n_seeds: int | None = None,
     never_updated: pd.DataFrame | None = None,
+    world: str = "",
 ):
     """Small multiples of Q(s,a) per episode: rows (a) seed, (a) median, (b) seed, (b) median.
 
@@ -106,7 +107,8 @@ def plot_q_values(
     rows of (variant, pair, episode, median, q1, q3); ``example``: rows of (variant, pair,
     episode, q).
     Variants: 'ql', 'aql' and optionally 'aql_qnof'. ``never_updated``: rows of
-    (variant, pair, never_updated, seeds), written into the median plots.
+    (variant, pair, never_updated, seeds), written into the median plots. ``world``: the map, when
+    it is not our reconstruction (a drawn world, named in the title).
     """
     panels = [p for p in ("a", "b") if (pairs["panel"] == p).any()]
     n_cols = int(pairs.groupby("panel").size().max())
@@ -167,7 +169,7 @@ def plot_q_values(
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=7.5, frameon=False)
     fig.suptitle(
         "Fig. 5: convergence of Q(s,a) values between conventional Q-learning (solid line) and the "
-        "proposed algorithm (dotted line)\nQN after each episode (METHOD.md #17); states in the paper's "
+        "proposed algorithm (dotted line)" + (f" in {world}" if world else "") + "\nQN after each episode (METHOD.md #17); states in the paper's "
         "numbering, actions 1 East, 2 West, 3 South, 4 North",
         fontsize=10,
     )

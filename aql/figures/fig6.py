@@ -166,14 +166,15 @@ def _fmt(q: float) -> str:
 
 
 def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 60,
-                      rule: str = "argmax of QT = QN + QF, ties to the lowest action number"):
+                      rule: str = "argmax of QT = QN + QF, ties to the lowest action number", world: str = ""):
     """One map per run: faint max-QT heat map and greedy arrows, the greedy path with QN per action.
 
     ``panels``: dicts with ``title``, ``algorithm`` ('ql' or 'aql', for the
     line style), ``values`` (from :func:`value_map`), ``path`` and ``end``
     (from :func:`path_table`) and ``note`` (a line under the map). A path
     that does not reach a goal is drawn for its first ``draw_steps`` actions.
-    ``rule`` names the greedy rule in the subtitle (:func:`greedy_rule`).
+    ``rule`` names the greedy rule in the subtitle (:func:`greedy_rule`); ``world`` the map, when it
+    is not our reconstruction (a drawn world, named in the title).
     """
     n = len(panels)
     fig, axes = plt.subplots(1, n, figsize=(5.6 * n + 0.6, 7.8), squeeze=False, layout="constrained")
@@ -233,7 +234,7 @@ def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 6
     bar.ax.tick_params(labelsize=7)
     fig.get_layout_engine().set(rect=(0, 0, 1, 0.94))
     fig.text(0.5, 0.985, "Fig. 6: the final greedy path from S, each cell labelled with QN(s, a) of the "
-             "action taken there", ha="center", va="top", fontsize=11)
+             "action taken there" + (f", in {world}" if world else ""), ha="center", va="top", fontsize=11)
     fig.text(0.5, 0.955, f"line: the greedy path ({rule}); "
              "\u2716 the fail state a failed run enters, \u25cb the state where it starts to loop",
              ha="center", va="top", fontsize=8.5, color="#404040")

@@ -263,6 +263,50 @@ def write_verdict(name: str, verdict, parameters: dict, output_dir: str = ""):
     return shown
 
 
+class World(NamedTuple):
+    """Where a figure notebook runs: a map and the readings that go with it.
+
+    ``rank`` 0 is the reconstruction of Fig. 3 under METHOD.md's defaults; rank k >= 1 is the
+    inference's consistent cell of rank k (``aql/maps/consistent/consistent_<k>_*.txt``).
+    ``shared`` holds the cell's readings of the options both algorithms run under (#3, #9:
+    ``fail_ends_episode``, ``max_steps``, ``max_steps_is_failure``); ``accelerated`` its reading
+    of the accelerated algorithm's own options (#4 to #10), which a notebook runs as one of its
+    rows. ``suffix`` is appended to every output name, so that a run in a drawn world never
+    overwrites the reconstruction's files."""
+    rank: int
+    grid: object
+    map_name: str
+    map_file: str
+    shared: dict
+    accelerated: dict
+    suffix: str
+    label: str
+
+
+def figure_world(rank: int) -> World:
+    """The world of a figure notebook's ``world`` parameter (:class:`World`)."""
+    from .. import load_map
+    from ..analysis.inference import AQL_FACTORS, consistent_readings, describe_reading
+    from ..paths import MAPS_DIR, PACKAGE_DIR, PAPER_MAP
+
+    if isinstance(rank, bool) or not isinstance(rank, int) or rank < 0:
+        raise ParameterError(f"parameter world must be an int >= 0, got {rank!r}")
+    if rank == 0:
+        return World(0, load_map(), PAPER_MAP.stem, str(PAPER_MAP.relative_to(PACKAGE_DIR.parent)), {}, {}, "",
+                     "our reconstruction of Fig. 3, METHOD.md's defaults")
+    saved = consistent_readings(MAPS_DIR / "consistent")
+    if rank > len(saved):
+        raise ParameterError(f"parameter world must be in [0, {len(saved)}]: the inference saved {len(saved)} "
+                             f"consistent cells (aql/maps/consistent/), got {rank}")
+    path, name, options = saved[rank - 1]
+    shared = {k: v for k, v in options.items() if k not in AQL_FACTORS}
+    accelerated = {k: v for k, v in options.items() if k in AQL_FACTORS}
+    map_name = name.split("_", 2)[2]
+    return World(rank, load_map(path), map_name, str(Path(path).resolve().relative_to(PACKAGE_DIR.parent)), shared, accelerated,
+                 f"_world{rank}", f"the inference's consistent world {rank}, map `{map_name}` "
+                 f"({describe_reading(options)})")
+
+
 def table_number(value: float) -> str:
     """A float as a notebook's tables show it: a whole number as an integer (a count of 720 is
     ``720``, not pandas' ``720.000000`` beside a share in the same column), else 6 significant
