@@ -378,6 +378,7 @@ def test_a_figure_notebook_runs_in_a_drawn_world_beside_the_reconstruction(tmp_p
         capture_output=True, text=True, cwd=tmp_path, timeout=600)
     assert result.returncode == 0, result.stderr
     data = tmp_path / "data"
+    assert [p.name for p in (tmp_path / "notebooks").iterdir()] == ["fig5_q_values_world1.ipynb"]
     assert not (data / "fig5_q_values.csv").exists() and (tmp_path / "figures" / "fig5_q_values_world1.png").exists()
     pairs = pd.read_csv(data / "fig5_q_values_world1_pairs.csv").set_index("pair")
     # on consistent_1 the start's east neighbour is a fail cell (its bottom row reads "SF...")

@@ -135,7 +135,8 @@ def execute(path: Path, parameters: dict, out_dir: Path | None) -> Path:
                 shutil.copyfile(executed, FAILED_DIR / path.name)
             raise
         normalise(executed)
-        target = (out_dir or NOTEBOOKS_DIR) / path.name
+        world = parameters.get("world")  # a figure notebook run in a drawn world keeps the reconstruction's copy
+        target = (out_dir or NOTEBOOKS_DIR) / (f"{path.stem}_world{world}{path.suffix}" if world else path.name)
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(executed, target)
         return target
