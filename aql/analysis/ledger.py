@@ -384,6 +384,11 @@ def _grouped(labels) -> str:
     return listing(plain + [f"{m} ({', '.join(r)})" for m, r in maps.items()])
 
 
+def notes(*parts: str) -> str:
+    """A note of several clauses: the non-empty ones, joined by '; '."""
+    return "; ".join(p for p in parts if p)
+
+
 def split_note(worlds) -> str:
     holds = [label for label, h in worlds if h]
     fails = [label for label, h in worlds if not h]
@@ -1417,11 +1422,11 @@ def _qn_conventional(src: Sources) -> Entry:
     rows = {n: _row(table, n, "aql") for n in (default, r4, r10, both)}
     numbers = "accelerated, on the reconstruction: " + "; ".join(
         f"{n}: {_summary_text(r)}" for n, r in rows.items()) + "."
-    worlds = [(n, r["converged"] > 0) for n, r in rows.items()]
-    verdict = DEPENDS if any(_material(rows[default], r) for r in rows.values()) else AGREES
-    return Entry(numbers, verdict,
+    changed = [n for n, r in rows.items() if n != default and _material(rows[default], r)]
+    return Entry(numbers, DEPENDS if changed else AGREES,
                  "QN is conventional Q-learning only if it also learns from the move into a fail state (#4); "
-                 + (split_note([(n, h) for n, h in worlds]) or "the result is the same under each"))
+                 + (f"the result changes materially under {_grouped(changed)}" if changed
+                    else "the result is the same under each"))
 
 
 @evaluates("qn-updated-by-eq1", "table2-qn-else-branch")
@@ -1822,7 +1827,8 @@ def _pmin_pmax(src: Sources) -> Entry:
     smallest_l = g["blame_l|smallest_p"]
     numbers = (f"pF of eq. (5) over l + 1 pairs (#8's default) runs from {num(lo)} to {num(hi)} (pmin = "
                f"{num(f['p_min'])}, pmax = {num(f['p_max'])}); over l pairs (#8's alternative) the smallest pF at "
-               f"l = 2c is {num(smallest_l)}, so pmin is never assigned")
+               f"l = 2c is {num(smallest_l)}, "
+               + ("which is pmin" if abs(smallest_l - f["p_min"]) < rule("exact_gap") else "so pmin is never assigned"))
     worlds = [("#8's default", abs(lo - f["p_min"]) < rule("exact_gap") and abs(hi - f["p_max"]) < rule("exact_gap")),
               ("#8's alternative", abs(smallest_l - f["p_min"]) < rule("exact_gap"))]
     return Entry(numbers, over(worlds), split_note(worlds))
@@ -1831,8 +1837,8 @@ def _pmin_pmax(src: Sources) -> Entry:
 def _blame_check(src: Sources):
     check = src.table("table1_2_algorithms_check")
     fails = check[check["outcome"] == "fail"]
-    ok = bool(fails["steps_match"].all() and (fails["max_p_gap"] < rule("exact_gap")).all())
-    return ok, len(fails)
+    ok = bool(len(fails) and fails["steps_match"].all() and (fails["max_p_gap"] < rule("exact_gap")).all())
+    return ok, len(fails)  # no fail episode checked is no pass
 
 
 @evaluates("blame-from-m-minus-l-to-m")
@@ -1842,8 +1848,8 @@ def _blame_range(src: Sources) -> Entry:
     numbers = (f"in {num(n)} fail episodes of real runs (Tables I-II notebook) every pair m - l .. m was blamed as "
                f"eqs. (4)-(5) say and no other: {ok}; Fig. 2's traces: l = {f['l_values']}, ramps {f['ramps']}")
     worlds = [("#8's default (m - l .. m)", ok), ("#8's alternative (m - l + 1 .. m)", False)]
-    return Entry(numbers, over(worlds), split_note(worlds) + "; the text's '2c of memory' (memory-2c) fits the "
-                 "alternative, this sentence the default: they cannot both hold")
+    return Entry(numbers, over(worlds), notes(split_note(worlds), "the text's '2c of memory' (memory-2c) fits the "
+                 "alternative, this sentence the default: they cannot both hold"))
 
 
 @evaluates("pmax-on-move-into-fail")
@@ -2216,7 +2222,8 @@ def _caption5(src: Sources) -> Entry:
     ql_ok = all(f[f"ql_converged_{p}"] * 2 > n for p in near)
     numbers = "seeds whose QN of the pairs next to the goal converges by episode 500: " + "; ".join(parts) + "."
     verdict = over([(label, h and ql_ok) for label, h in worlds])
-    return Entry(numbers, verdict, split_note(worlds))
+    return Entry(numbers, verdict, notes(split_note(worlds), "" if ql_ok else
+                                         "Q-learning's own values there converge in at most half the seeds"))
 
 
 @evaluates("qt-converges-in-500-episodes")
@@ -2314,8 +2321,8 @@ def _ql_287(src: Sources) -> Entry:
                f"{share(f['ql_converged_by_paper_episode'], f['seeds'])}, earliest {episode(f['ql_convergence_min'])}; "
                f"generated maps whose Q-learning median lies within {num(tol)} episodes of {num(target)}: "
                + "; ".join(f"{r} {share(row['sum'], row['size'])}" for r, row in by.iterrows()))
-    return Entry(numbers, over(worlds), f"our median within {num(tol)} episodes of the paper's single run; "
-                 + (split_note(worlds) or ""))
+    return Entry(numbers, over(worlds), notes(f"our median within {num(tol)} episodes of the paper's single run",
+                                              split_note(worlds)))
 
 
 @evaluates("ql-final-length-35")
@@ -2324,7 +2331,7 @@ def _ql_35(src: Sources) -> Entry:
     f = src.facts("fig4_learning_curve_verdict")
     head = _row_by(src.table("fig4_learning_curve_headline"), "reading", "ql")
     default = src.reading_named("readings_reconstruction")
-    worlds = [(("the reconstruction", f"{default}, 1,000 seeds"), f["ql_final_median"] == target)]
+    worlds = [(("the reconstruction", f"{default}, {num(f['seeds'])} seeds"), f["ql_final_median"] == target)]
     worlds += [w for w in _one_run_worlds(src, "ql", "final_median", target, rule("final_tolerance"))
                if w[0][1] != default]
     numbers = (f"Q-learning's final greedy length on the reconstruction: median {head['final greedy length, median [IQR]']} "
@@ -2364,9 +2371,12 @@ def _aql_81(src: Sources) -> Entry:
         raise MissingFactError(f"data/inference_predictive.csv has no row for the set {DEFAULT_SET!r}, all readings")
     p = chosen.iloc[0]
     worlds, within, n, by = _aql_cells(src, "convergence_median", target, tol)
-    numbers = (f"accelerated on the reconstruction ({num(f['seeds'])} seeds, Fig. 4): never converges under the default "
-               f"readings ({share(f['aql_reach'], f['seeds'])} final greedy runs reach a goal); with QN updated on fail "
-               f"moves (#4) median {episode(f['qnof_convergence_median'])} over the {num(f['qnof_converged'])} seeds that "
+    default = (f"never converges under the default readings ({share(f['aql_reach'], f['seeds'])} final greedy runs "
+               "reach a goal)" if f["aql_reach"] == 0 else f"under the default readings median "
+               f"{episode(f['aql_convergence_median'])} ({share(f['aql_reach'], f['seeds'])} final greedy runs reach a goal)")
+    numbers = (f"accelerated on the reconstruction ({num(f['seeds'])} seeds, Fig. 4): {default}; with QN updated on fail "
+               f"moves (#4) median {episode(f['qnof_convergence_median'])} over every seed (a seed that never converges "
+               f"later than any), {episode(f['qnof_converged_median'])} over the {num(f['qnof_converged'])} seeds that "
                f"converge, "
                f"{share(f['qnof_converged_by_paper_episode'], f['seeds'])} seeds converged by episode {num(target)}; "
                f"factorial combinations whose median lies within {num(tol)} of {num(target)}: {share(within, n)}; "
@@ -2374,9 +2384,9 @@ def _aql_81(src: Sources) -> Entry:
                + f"; the inference's posterior predictive probability (observation set '{DEFAULT_SET}', every "
                f"reading alike) that one run converges within {num(tol)} episodes of it, given Q-learning's numbers: "
                f"{num(p['p_convergence_matches'], 3)} (90% {num(p['p_low'], 3)}-{num(p['p_high'], 3)})")
-    return Entry(numbers, over(worlds), f"our median within {num(tol)} episodes of the paper's; "
-                 + (split_note(worlds) or ("under no reading, combination or map tried"
-                                           if not any(h for _, h in worlds) else "everywhere")))
+    return Entry(numbers, over(worlds), notes(f"our median within {num(tol)} episodes of the paper's",
+                                              split_note(worlds) or ("under no reading, combination or map tried"
+                                                                     if not any(h for _, h in worlds) else "everywhere")))
 
 
 def _aql_33(src: Sources) -> Entry:
@@ -2384,13 +2394,16 @@ def _aql_33(src: Sources) -> Entry:
     f = src.facts("fig4_learning_curve_verdict")
     g = src.facts("fig6_optimal_path_verdict")
     worlds, within, n, by = _aql_cells(src, "final_median", target, rule("final_tolerance"))
-    numbers = (f"accelerated final greedy length on the reconstruction: default readings, no seed reaches a goal "
-               f"({share(f['aql_reach'], f['seeds'])}); #4 median {num(f['qnof_final_median'])}, "
+    default = (f"no seed reaches a goal ({share(f['aql_reach'], f['seeds'])})" if f["aql_reach"] == 0 else
+               f"{share(f['aql_reach'], f['seeds'])} seeds reach a goal")
+    fig6_default = ("none under the default" if "aql_actions" not in g else
+                    f"{num(g['aql_actions'])} under the default")
+    numbers = (f"accelerated final greedy length on the reconstruction: default readings, {default}; #4 median {num(f['qnof_final_median'])}, "
                f"{num(f['reward_aql_qnof_seeds'])} of {num(f['seeds'])} seeds at {num(target)}; the map's shortest "
                f"fail-free path: {num(g['shortest'])}; Fig. 6's seed {num(g['seed'])}: {num(g['aql_qnof_actions'])} actions "
-               f"(#4), none under the default; factorial combinations with median {num(target)}: {share(within, n)}; "
+               f"(#4), {fig6_default}; factorial combinations with median {num(target)}: {share(within, n)}; "
                "generated maps: " + "; ".join(f"{r} {share(row['sum'], row['size'])}" for r, row in by.iterrows()))
-    return Entry(numbers, over(worlds), "our median equal to the paper's; " + (split_note(worlds) or ""))
+    return Entry(numbers, over(worlds), notes("our median equal to the paper's", split_note(worlds)))
 
 
 @evaluates("aql-final-length-33", "optimal-path-33")
@@ -2657,8 +2670,10 @@ def _pmax_fails(src: Sources) -> Entry:
               and (earlier["p_fail"] < f["p_max"]).all())
     g = src.facts("claims_measured")
     numbers = (f"only the move into the fail state (i = m) is given pmax = {num(f['p_max'])}, every earlier pair less "
-               f"(largest {num(float(earlier['p_fail'].max()))}); in the deterministic world "
-               f"({num(g['world|max_outcomes'])} outcome per action) that move enters the fail state every time")
+               f"(largest {num(float(earlier['p_fail'].max()))}); "
+               + ("in the deterministic world (1 outcome per action) that move enters the fail state every time"
+                  if g["world|max_outcomes"] == 1 else f"in this world ({num(g['world|max_outcomes'])} outcomes per "
+                  "action) that move need not enter the fail state"))
     return Entry(numbers, AGREES if ok and g["world|max_outcomes"] == 1 else DIFFERS,
                  "with re-blame 'max' or 'noisy_or' (#6) an earlier pair could reach pmax too; in a slipping world the "
                  "move blamed with pmax need not fail")
