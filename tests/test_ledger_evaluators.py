@@ -449,3 +449,23 @@ def test_construction_mark_keeps_the_signature():
         "eq2_ratio_gap": 0.0, "one_minus_pmax": 0.1, "ql_q_after_fail": -90.0, "ql_weight_tau_max": 0.64,
         "tau_max": 200.0, "ql_weight_tau_min": 0.0, "tau_min": 1.0}}))
     assert e.verdict == AGREES and e.by_construction and "greedy run is #10" in e.note
+
+
+FIG4_REWARD_AQL = {"reward_aql_qnof_paper": 971.3, "reward_aql_qnof_length": 33, "reward_aql_qnof_formula": 969.1,
+                   "reward_aql_qnof_qn_max": 969.1, "reward_aql_qnof_n_fit": 33.7, "aql_reach": 0, "seeds": 1000}
+
+
+def test_accelerated_reward_reads_both_accelerated_readings():
+    """The accelerated claim's nearest value is taken over the default and #4 runs alike: 971.34 on one of
+    them is within the paper's precision (0.05) of 971.3, 971.36 is not."""
+    values = reward_measured(qn_nearest=974.97, algorithm="aql")
+    e = run("aql-total-reward-971-3", {"fig4_learning_curve_verdict": FIG4_REWARD_AQL, "claims_measured": values})
+    assert e.verdict == DIFFERS
+    assert "the accelerated algorithm, default readings and #4" in e.numbers
+    assert "no accelerated run reaches a goal there (0 of 1,000)" in e.numbers
+    assert "at most 969.1 = 100 (1 - 0.9^n) / 0.1" in e.numbers and "fits n = 33.7 actions" in e.numbers
+    for nearest, verdict in ((971.34, DEPENDS), (971.36, DIFFERS)):
+        values = reward_measured(algorithm="aql")
+        values["m1|aql_qnof|reward|qn_path|nearest"] = nearest  # on #4's runs only
+        e = run("aql-total-reward-971-3", {"fig4_learning_curve_verdict": FIG4_REWARD_AQL, "claims_measured": values})
+        assert e.verdict == verdict, nearest

@@ -576,3 +576,49 @@ def test_reads_exactly_these_files(claim_id, names):
     used = src.track()
     ledger.entry(claim_id, src)
     assert set(used) == names
+
+
+# --- the claims this repository cannot test: background, lineage, methods not implemented ---------------------
+
+NOT_TESTABLE_WHY = {"sa-q-learning": "no implementation of SA-Q-learning here",
+                    "two-mode-huge-memory": "no implementation of two-mode Q-learning [9] here",
+                    "qf-temporary-other-schemes": "no eligibility-trace or function-approximation variant"}
+NOT_TESTABLE_BACKGROUND = ["rl-td-watkins", "rl-applications", "ql-used-model-free-easy", "human-feedback-ql",
+                           "aql-novel-intro", "two-mode-separates-episodes", "two-mode-lineage", "two-mode-psychology",
+                           "epsilon-greedy-decay", "aql-novel-conclusion", "ql-many-iterations-real"]
+
+
+@pytest.mark.parametrize("claim_id", NOT_TESTABLE_BACKGROUND + list(NOT_TESTABLE_WHY))
+def test_untestable_claims_say_why_and_read_no_file(claim_id):
+    sources = FakeSources({})  # any file read would raise MissingDataError
+    e = ledger.entry(claim_id, sources)
+    assert (e.verdict, e.numbers, e.by_construction) == (UNTESTABLE, "", False)
+    why = NOT_TESTABLE_WHY.get(claim_id) or ledger.CLAIM_BY_ID[claim_id].measure
+    assert why and e.note.startswith(why)
+
+
+# --- claims that share an evaluator with one tested above: one judgement ------------------------------------
+
+SIBLINGS = {"qn-updated-by-eq1": "table2-qn-else-branch", "aql-verified-grid-world": "aql-faster-iv-b",
+            "aql-faster-intro": "aql-faster-iv-b", "aql-faster-optimal-path-fig5": "aql-faster-iv-b",
+            "more-exploratory-intro": "more-exploratory-iv-b", "more-exploratory-fig5": "more-exploratory-iv-b",
+            "aql-modifies-exploration-iii": "aql-modifies-exploration-v",
+            "boltzmann-controls-qf": "aql-modifies-exploration-v", "aql-small-trace-v": "aql-small-memory-user-set",
+            "additional-costs-qf-and-2c": "memory-2c", "aql-q-converges-fewer-episodes": "aql-q-convergence-improved",
+            "ql-needs-much-experience": "rl-numerous-trials"}
+
+
+@pytest.mark.parametrize("claim_id, sibling", sorted(SIBLINGS.items()))
+def test_a_claim_sharing_an_evaluator_gets_its_siblings_judgement(claim_id, sibling):
+    """On the committed data, the claim's numbers and verdict are its tested sibling's (same evaluator,
+    same inputs); only an evaluator that reads the claim itself may word its note for it."""
+    import inspect
+
+    from aql.paths import DATA_DIR
+
+    function = ledger.EVALUATORS[claim_id]
+    assert function is ledger.EVALUATORS[sibling]
+    mine, theirs = ledger.entry(claim_id, ledger.Sources(DATA_DIR)), ledger.entry(sibling, ledger.Sources(DATA_DIR))
+    assert (mine.numbers, mine.verdict, mine.by_construction) == (theirs.numbers, theirs.verdict, theirs.by_construction)
+    if len(inspect.signature(function).parameters) == 1:
+        assert mine.note == theirs.note
