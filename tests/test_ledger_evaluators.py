@@ -155,6 +155,16 @@ def test_q_convergence_counts_never_as_later_than_any():
     assert "Q(2,1) 300 / never / 100 or later" in e.numbers and "undecided" in e.note
 
 
+def test_q_convergence_takes_the_every_seed_median_where_the_table_has_it():
+    """With the notebook's median over every seed, the bounds give way to it: 70 of 100 settling from a
+    median 100 is '100 or later' from the counts alone, and exactly 150 from the column."""
+    rows = [("ql", "Q(1,1)", 100, 260.0), ("aql", "Q(1,1)", 0, float("nan")), ("aql_qnof", "Q(1,1)", 70, 100.0)]
+    table = never_updated(rows).assign(converged_from_median_all_episode=[260.0, float("nan"), 150.0])
+    e = run("aql-q-convergence-improved", {"fig5_q_values_never_updated": table,
+                                            "fig5_q_values_verdict": {"tolerance_percent": 1.0, "seeds": 100}})
+    assert "Q(1,1) 260 / never / 150" in e.numbers and "1 of 1 with QN updated" in e.numbers
+
+
 # --- high alpha ------------------------------------------------------------------------------------
 
 ALPHA = {"alphas": "0.1, 0.5, 0.9", "late": 100, "noisy_cells": 40, "ql_q_cells": 6, "ql_q_cells_scattered": 1,

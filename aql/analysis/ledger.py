@@ -2159,8 +2159,12 @@ def _pair_comparison(src: Sources):
     (earlier, compared, undecided): the pairs where it settles earlier, the pairs where at least one
     of the two settles in most seeds, and those whose bounds overlap."""
     t = src.table("fig5_q_values_never_updated")
-    bounds = {(r.variant, r.pair): _all_seed_median(r.seeds, r.seeds_converged, r.converged_from_median_episode)
-              for r in t.itertuples()}
+    if "converged_from_median_all_episode" in t:  # the median over every seed, as the notebook computed it
+        exact = lambda r: NEVER if is_nan(r.converged_from_median_all_episode) else float(r.converged_from_median_all_episode)
+        bounds = {(r.variant, r.pair): (exact(r), exact(r)) for r in t.itertuples()}
+    else:
+        bounds = {(r.variant, r.pair): _all_seed_median(r.seeds, r.seeds_converged, r.converged_from_median_episode)
+                  for r in t.itertuples()}
     pairs = list(dict.fromkeys(t.loc[t["variant"] == "ql", "pair"]))
     counts = {}
     for variant in ("aql", "aql_qnof"):

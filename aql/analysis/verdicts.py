@@ -336,35 +336,42 @@ def _fail_move(f, row, fail_pair, one_fail_update, tau_min, q_init, n_seeds) -> 
 def _fig5_speed(f, text, pairs, paper_pairs, row, frames, paper) -> Verdict:
     """Fig. 5's verdict on which algorithm's values converge in fewer episodes."""
     def compare(variant):
+        """Per pair, the median over every seed of the episode from which its QN has converged (a seed
+        that never converges later than any; NaN, never, when more than half never do)."""
         faster, slower, margins, left_out = [], [], [], []
+        word = lambda e: "never" if _nan(e) else f"{e:.0f}"
         for p in pairs["pair"]:
             q_, v_ = row("ql", p), row(variant, p)
-            e_q = f.once(f"ql_converged_from_{p}", q_["converged_from_median_episode"],
-                         f"Q-learning: median episode from which {p} has converged")
-            e_v = f.once(f"{variant}_converged_from_{p}", v_["converged_from_median_episode"],
-                        f"{variant}: median episode from which {p} has converged")
+            e_q = f.once(f"ql_converged_from_all_{p}", q_["converged_from_median_all_episode"],
+                         f"Q-learning: median over every seed of the episode from which {p} has converged "
+                         "(a seed that never converges later than any; empty: never)")
+            e_v = f.once(f"{variant}_converged_from_all_{p}", v_["converged_from_median_all_episode"],
+                         f"{variant}: median over every seed of the episode from which {p} has converged "
+                         "(a seed that never converges later than any; empty: never)")
             n_q = f.once(f"ql_converged_{p}", int(q_["seeds_converged"]),
                          f"Q-learning seeds whose {p} has converged")
             n_v = f.once(f"{variant}_converged_{p}", int(v_["seeds_converged"]),
-                        f"{variant}: seeds whose {p} has converged")
-            if _nan(e_q) or _nan(e_v):
+                         f"{variant}: seeds whose {p} has converged")
+            if _nan(e_q) and _nan(e_v):
                 left_out.append(p)
                 continue
-            if e_v < e_q:
+            earlier = _nan(e_q) or (not _nan(e_v) and e_v < e_q)
+            if earlier and not _nan(e_q):
                 margins.append(e_q - e_v)
-            (faster if e_v < e_q else slower).append(f"{p} ({e_v:.0f} vs {e_q:.0f}; {n_v} vs {n_q} seeds)")
+            (faster if earlier else slower).append(f"{p} ({word(e_v)} vs {word(e_q)}; {n_v} vs {n_q} seeds)")
         return faster, slower, margins, left_out
 
     def borne_out(faster, slower, margins):
-        return bool(margins) and len(faster) > len(slower)
+        return bool(faster) and len(faster) > len(slower)
 
     faster_d, slower_d, margins_d, left_d = compare("aql")
-    text += (f"\n\n**Which converges in fewer episodes.** Against Q-learning, the median episode from which a "
-             f"pair has converged (over the seeds whose pair has) is, for the accelerated algorithm with the "
+    text += (f"\n\n**Which converges in fewer episodes.** Against Q-learning, the median over every seed of the "
+             f"episode from which a pair has converged (a seed whose value never converges counting as later than "
+             f"any; never, when more than half never do) is, for the accelerated algorithm with the "
              f"default readings, earlier for {len(faster_d)} pair(s): {', '.join(faster_d) or 'none'}; not "
              f"earlier for {len(slower_d)}: {', '.join(slower_d) or 'none'}; and {len(left_d)} pair(s) are left "
-             f"out because no seed of one of the two converges on them: {', '.join(left_d) or 'none'} "
-             "(accelerated vs Q-learning: median episode; seeds converged).")
+             f"out because neither algorithm converges on them in more than half the seeds: "
+             f"{', '.join(left_d) or 'none'} (accelerated vs Q-learning: median episode; seeds converged).")
     gap = f.add("paper_fig4_gap", paper["ql"]["convergence_episode"] - paper["aql"]["convergence_episode"],
                 "the paper's Fig. 4: Q-learning's convergence episode minus the accelerated algorithm's")
     f.add("paper_ql_convergence", paper["ql"]["convergence_episode"], "the paper: Q-learning's episode")
@@ -377,32 +384,34 @@ def _fig5_speed(f, text, pairs, paper_pairs, row, frames, paper) -> Verdict:
                      for p in paper_pairs}
         text += ("\n\n**With QN also updated on a fail move (METHOD.md #4 alternative)** the accelerated "
                  "algorithm never updates the paper's pairs in this many seeds: "
-                 + ", ".join(f"{p} {var_never[p]}" for p in paper_pairs) + ". The median episode from which a "
-                 f"pair has converged is earlier than Q-learning's for {len(faster)} pair(s): "
+                 + ", ".join(f"{p} {var_never[p]}" for p in paper_pairs) + ". The median over every seed of the "
+                 f"episode from which a pair has converged is earlier than Q-learning's for {len(faster)} pair(s): "
                  f"{', '.join(faster) or 'none'}; not earlier for {len(slower)}: {', '.join(slower) or 'none'}; "
                  f"left out: {', '.join(left) or 'none'}. ")
         if borne_out(faster, slower, margins):
-            low = f.add("aql_qnof_margin_min", min(margins), "smallest lead in episodes, where earlier")
-            high = f.add("aql_qnof_margin_max", max(margins), "largest lead in episodes, where earlier")
             where = ("here only under this alternative reading, not under the default readings"
                      if not borne_out(faster_d, slower_d, margins_d) else "here under both readings")
-            size = (f", far less than the paper's {paper['ql']['convergence_episode']} against "
-                    f"{paper['aql']['convergence_episode']} in Fig. 4 ({gap} episodes) would suggest"
-                    if high < gap else "")
-            text += f"{claim} therefore holds {where}, by {low:.0f} to {high:.0f} episodes " \
-                    f"where it is earlier{size}."
+            text += f"{claim} therefore holds {where}" + _lead(f, "aql_qnof", margins, gap, paper) + "."
         else:
             text += (f"{claim} is not borne out for most of the pairs under this alternative reading"
                      + (" nor under the default readings." if not borne_out(faster_d, slower_d, margins_d)
                         else ", though it is under the default readings."))
     elif borne_out(faster_d, slower_d, margins_d):
-        low = f.add("aql_margin_min", min(margins_d), "smallest lead in episodes, where earlier")
-        high = f.add("aql_margin_max", max(margins_d), "largest lead in episodes, where earlier")
-        text += f"\n\n{claim} holds here under the default readings, by {low:.0f} to {high:.0f} episodes " \
-                "where it is earlier."
+        text += f"\n\n{claim} holds here under the default readings" + _lead(f, "aql", margins_d, gap, paper) + "."
     else:
         text += f"\n\n{claim} is not borne out for most of the pairs under the default readings."
     return Verdict(text, f.table())
+
+
+def _lead(f, variant: str, margins: list, gap: float, paper: dict) -> str:
+    """', by 12 to 40 episodes where it is earlier', the leads where both medians are episodes."""
+    if not margins:
+        return ", on pairs where Q-learning's median is never"
+    low = f.add(f"{variant}_margin_min", min(margins), "smallest lead in episodes, where earlier and both converge")
+    high = f.add(f"{variant}_margin_max", max(margins), "largest lead in episodes, where earlier and both converge")
+    size = (f", far less than the paper's {paper['ql']['convergence_episode']} against "
+            f"{paper['aql']['convergence_episode']} in Fig. 4 ({gap} episodes) would suggest" if high < gap else "")
+    return f", by {low:.0f} to {high:.0f} episodes where it is earlier and both medians are episodes{size}"
 
 
 def _updates_column(pair: str) -> str:

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..analysis.convergence import settle_episode
+from ..analysis.summaries import median_or_never
 from ..runs.experiment import pair_column
 
 from matplotlib.offsetbox import AnchoredOffsetbox, HPacker, TextArea
@@ -37,7 +38,9 @@ def pair_summaries(frame: pd.DataFrame, variant: str, example_q: np.ndarray, pai
     it by eq. (1), the median episode of its first update, its final QN (median and
     quartiles), and the seeds whose QN has converged (stays within ``tolerance`` times
     the optimal value of it to the end, :func:`aql.analysis.convergence.settle_episode`)
-    with the median episode from which it has.
+    with the median episode from which it has, over those seeds and over every seed (a seed whose
+    QN never converges counting as later than any; NaN, "never", when that median lies past the
+    last episode).
     """
     frame = frame.sort_values(["seed", "episode"])
     n_seeds = frame["seed"].nunique()
@@ -69,6 +72,9 @@ def pair_summaries(frame: pd.DataFrame, variant: str, example_q: np.ndarray, pai
             "final_q_q3": float(np.percentile(final_q, 75)),
             "seeds_converged": int(converged.sum()),
             "converged_from_median_episode": float(np.nanmedian(converged_from)) if converged.any() else np.nan,
+            # over every seed, one that never converges later than any: NaN ("never") past the last episode
+            "converged_from_median_all_episode": median_or_never(
+                np.where(converged, converged_from, n_episodes + 1), n_episodes),
             "final_updates_median": float(np.median(updates[:, -1])),
         })
     return pd.concat(episodes, ignore_index=True), summaries

@@ -1,0 +1,53 @@
+"""The tables a figure notebook computes from runs before it draws them, worked out by hand on a
+few seeds (aql.figures.*)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from aql.figures.fig5 import pair_summaries
+from aql.runs.experiment import pair_column
+
+PAIR = (394, 1)
+
+
+def fig5_runs(q_by_seed, updates_by_seed):
+    """One tracked pair: QN and its update count after each episode, per seed."""
+    rows = []
+    for seed, (q, updates) in enumerate(zip(q_by_seed, updates_by_seed)):
+        for episode, (value, count) in enumerate(zip(q, updates), start=1):
+            rows.append({"seed": seed, "episode": episode, pair_column("q", PAIR): value,
+                         pair_column("updates", PAIR): count})
+    return pd.DataFrame(rows).sample(frac=1.0, random_state=0)  # the summary must not rely on row order
+
+
+PAIRS = pd.DataFrame([{"pair": "Q(394,1)", "state": 394, "action": 1, "optimal": 100.0,
+                       "paper: Q-learning never visited": True}])
+
+
+def test_pair_summaries_count_a_seed_that_never_converges_as_later_than_any():
+    # seed 0 settles at 100 from episode 3, seed 1 from episode 2, seed 2 is never updated
+    frame = fig5_runs([[0, 50, 100, 100], [0, 100, 100, 100], [0, 0, 0, 0]],
+                      [[0, 1, 2, 3], [1, 2, 3, 4], [0, 0, 0, 0]])
+    example = np.array([[0.0], [50.0], [100.0], [100.0]])
+    table, (summary,) = pair_summaries(frame, "ql", example, PAIRS, tolerance=0.01)
+    assert summary["never_updated"] == 1 and summary["paper_never_visited"]
+    assert summary["first_update_median_episode"] == 1.5  # seeds 0 and 1: episodes 2 and 1
+    assert summary["seeds_converged"] == 2
+    assert summary["converged_from_median_episode"] == 2.5  # (3 + 2) / 2, the seeds that converge
+    assert summary["converged_from_median_all_episode"] == 3.0  # median of 3, 2 and "later than any"
+    assert summary["final_q_median"] == 100.0 and summary["final_q_q1"] == 50.0  # finals 100, 100, 0
+    # the per-episode medians, over seeds: episode 2 has 50, 100, 0
+    assert table.loc[table["episode"] == 2, "median"].item() == 50.0
+    assert list(table["seeds_updated"]) == [1, 2, 2, 2]
+
+
+def test_pair_summaries_say_never_when_most_seeds_never_converge():
+    frame = fig5_runs([[0, 50, 100, 100], [0, 0, 0, 0], [0, 90, 0, 0]], [[0, 1, 2, 3], [0, 0, 0, 0], [0, 1, 2, 3]])
+    _, (summary,) = pair_summaries(frame, "aql", np.zeros((4, 1)), PAIRS, tolerance=0.01)
+    assert summary["seeds_converged"] == 1 and summary["converged_from_median_episode"] == 3.0
+    assert math.isnan(summary["converged_from_median_all_episode"])  # median of 3 and two "never"
+    assert not summary["paper_never_visited"]  # the paper's remark is about Q-learning
