@@ -51,3 +51,11 @@ def test_pair_summaries_say_never_when_most_seeds_never_converge():
     assert summary["seeds_converged"] == 1 and summary["converged_from_median_episode"] == 3.0
     assert math.isnan(summary["converged_from_median_all_episode"])  # median of 3 and two "never"
     assert not summary["paper_never_visited"]  # the paper's remark is about Q-learning
+
+
+def test_pair_summaries_say_never_when_exactly_half_never_converge():
+    """Two seeds, one settling from episode 2: the median of 2 and "later than any" is no episode."""
+    frame = fig5_runs([[0, 100, 100], [0, 0, 0]], [[1, 2, 3], [0, 0, 0]])
+    _, (summary,) = pair_summaries(frame, "ql", np.zeros((3, 1)), PAIRS, tolerance=0.01)
+    assert summary["converged_from_median_episode"] == 2.0
+    assert math.isnan(summary["converged_from_median_all_episode"])

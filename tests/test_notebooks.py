@@ -389,7 +389,8 @@ def test_a_figure_notebook_runs_in_a_drawn_world_beside_the_reconstruction(tmp_p
     assert set(pd.read_csv(data / "fig5_q_values_world1_never_updated.csv")["variant"]) == {"ql", "aql", "aql_qnof"}
     verdict = (data / "fig5_q_values_world1_verdict.md").read_text()
     assert verdict.startswith("**In the inference's consistent world 1, map `scattered_180`")
-    assert "is the row `aql_qnof`" in verdict and "Q(1,1), shows what each algorithm" in verdict
+    assert "runs as the row `aql_qnof` (its training" in verdict and "Q(1,1), shows what each algorithm" in verdict
+    assert "at most 10,000 training steps per episode" in verdict  # its #9 step limit, not the default's
 
 
 def test_fig6_refuses_readings_that_contradict_the_world(tmp_path):

@@ -337,17 +337,17 @@ def _fig5_speed(f, text, pairs, paper_pairs, row, frames, paper) -> Verdict:
     """Fig. 5's verdict on which algorithm's values converge in fewer episodes."""
     def compare(variant):
         """Per pair, the median over every seed of the episode from which its QN has converged (a seed
-        that never converges later than any; NaN, never, when more than half never do)."""
+        that never converges later than any; NaN, never, when at least half never do)."""
         faster, slower, margins, left_out = [], [], [], []
         word = lambda e: "never" if _nan(e) else f"{e:.0f}"
         for p in pairs["pair"]:
             q_, v_ = row("ql", p), row(variant, p)
             e_q = f.once(f"ql_converged_from_all_{p}", q_["converged_from_median_all_episode"],
                          f"Q-learning: median over every seed of the episode from which {p} has converged "
-                         "(a seed that never converges later than any; empty: never)")
+                         "(a seed that never converges later than any; nan: never)")
             e_v = f.once(f"{variant}_converged_from_all_{p}", v_["converged_from_median_all_episode"],
                          f"{variant}: median over every seed of the episode from which {p} has converged "
-                         "(a seed that never converges later than any; empty: never)")
+                         "(a seed that never converges later than any; nan: never)")
             n_q = f.once(f"ql_converged_{p}", int(q_["seeds_converged"]),
                          f"Q-learning seeds whose {p} has converged")
             n_v = f.once(f"{variant}_converged_{p}", int(v_["seeds_converged"]),
@@ -367,7 +367,7 @@ def _fig5_speed(f, text, pairs, paper_pairs, row, frames, paper) -> Verdict:
     faster_d, slower_d, margins_d, left_d = compare("aql")
     text += (f"\n\n**Which converges in fewer episodes.** Against Q-learning, the median over every seed of the "
              f"episode from which a pair has converged (a seed whose value never converges counting as later than "
-             f"any; never, when more than half never do) is, for the accelerated algorithm with the "
+             f"any; never, when at least half never do) is, for the accelerated algorithm with the "
              f"default readings, earlier for {len(faster_d)} pair(s): {', '.join(faster_d) or 'none'}; not "
              f"earlier for {len(slower_d)}: {', '.join(slower_d) or 'none'}; and {len(left_d)} pair(s) are left "
              f"out because neither algorithm converges on them in more than half the seeds: "
@@ -420,19 +420,41 @@ def _updates_column(pair: str) -> str:
     return f"updates_{state}_{action}"
 
 
+def _world_row_text(f, row: str, head, seeds: pd.DataFrame, n_seeds: int, paper: dict) -> str:
+    """Fig. 4's verdict on the row that runs a drawn world's own reading of the accelerated algorithm."""
+    converged = f.add("world_row_converged", int(head["converged"]), f"{row}: seeds that converge")
+    median = f.add("world_row_convergence_median", head["convergence_median"],
+                   f"{row}: convergence episode, median over every seed (never = later than any; nan: never)")
+    final = f.add("world_row_final_median", head["final_median"], f"{row}: final greedy length, median")
+    by_paper = f.add("world_row_converged_by_paper_episode",
+                     int((seeds["convergence_episode"] <= paper["convergence_episode"]).sum()),
+                     f"{row}: seeds converged by the paper's accelerated episode")
+    at_length = f.add("world_row_final_at_paper_length",
+                      int((seeds["final_greedy_steps"] == paper["final_greedy_steps"]).sum()),
+                      f"{row}: seeds whose final greedy path has the paper's accelerated length")
+    return (f"**This world's own reading of the accelerated algorithm (`{row}`)**: {converged}/{n_seeds} seeds "
+            f"converge; over every seed (a seed that never converges counting as later than any) the median "
+            f"convergence episode is {_f0(median)} (the paper: {paper['convergence_episode']}) and the final greedy "
+            f"path has median {_f0(final)} actions (the paper: {paper['final_greedy_steps']}); {by_paper} seeds "
+            f"converge by episode {paper['convergence_episode']} and {at_length} end at "
+            f"{paper['final_greedy_steps']} actions.")
+
+
 def in_world(verdict: Verdict, world, world_row: str) -> Verdict:
     """A figure notebook's verdict in a drawn world (:func:`aql.notebook.figure_world`, rank >= 1):
-    a first paragraph names the world and the row that runs its own reading of the accelerated
-    algorithm; in the reconstruction (rank 0) the verdict as it is."""
+    a first paragraph names the world and where its own reading of the accelerated algorithm runs
+    (``world_row``, e.g. "the row `aql_qnof`"); in the reconstruction (rank 0) the verdict as it is."""
     if world.rank == 0:
         return verdict
     from .inference import describe_reading
 
     shared = describe_reading(world.shared)
+    limit = world.shared.get("max_steps")
     text = (f"**In {world.label}, not on our reconstruction.** Both algorithms run on the map `{world.map_name}` "
-            f"(`{world.map_file}`) under this world's readings of #3 and #9 ({shared}). \"Default readings\" below "
+            f"(`{world.map_file}`) under this world's readings of #3 and #9 ({shared}"
+            + (f"; at most {limit:,} training steps per episode" if limit else "") + "). \"Default readings\" below "
             "means METHOD.md's defaults for the accelerated algorithm's own options (#4 to #10) on this map; this "
-            f"world's own reading of them ({describe_reading(world.accelerated)}) is the row `{world_row}`.\n\n")
+            f"world's own reading of them ({describe_reading(world.accelerated)}) runs as {world_row}.\n\n")
     facts = pd.concat([pd.DataFrame([
         {"fact": "world", "value": _cell(world.rank), "meaning": "the inference's consistent cell run (0: the reconstruction)"},
         {"fact": "world_map", "value": world.map_name, "meaning": "its map"},
@@ -686,7 +708,7 @@ def fig2_traces(runs: dict, blame: pd.DataFrame, n_checked: int, context: pd.Dat
 
 def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFrame, mechanism: dict,
                         paper: dict, optimum: int, gamma: float, goal_reward: float,
-                        reconstruction: bool = True) -> Verdict:
+                        reconstruction: bool = True, world_row: str | None = None) -> Verdict:
     """Q-learning and the accelerated algorithm against the paper's single run, the #4 alternative,
     and the "total received reward". ``per_seed``: :func:`aql.analysis.convergence.per_seed` rows
     of every reading (column ``reading``: 'ql', 'aql', 'aql_qnof', optionally
@@ -695,7 +717,8 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
     (:func:`aql.analysis.convergence.headline` row by 'stable', by 'first_goal'); ``reward``:
     one row per reading 'ql', 'aql', 'aql_qnof' (the notebook's reward table); ``mechanism``:
     ``blamed_weight``, ``ql_fail_weight``, ``k_detour``, ``tau_min``; ``reconstruction``: whether
-    the map is our reconstruction of Fig. 3 (else a drawn world's, :func:`in_world`)."""
+    the map is our reconstruction of Fig. 3 (else a drawn world's, :func:`in_world`); ``world_row``:
+    in a drawn world, the reading that runs its own reading of the accelerated algorithm."""
     f = Facts()
     s = {name: per_seed[per_seed["reading"] == name] for name in per_seed["reading"].unique()}
     s_ql, s_aql, s_var = s["ql"], s["aql"], s.get("aql_qnof", per_seed.iloc[:0])
@@ -802,6 +825,8 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
                      f"τ = {tau_min:g} outweighs a 2-action detour more than {k_detour} actions from the goal, a likely "
                      "cause of its misses (a hypothesis, not checked state by state)." if gn_reach > gn_qt else ".")
         parts.append(text)
+    if world_row is not None and world_row not in ("ql", "aql", "aql_qnof"):
+        parts.append(_world_row_text(f, world_row, heads[world_row][0], s[world_row], n_seeds, aql_paper))
 
     r = reward.set_index("reading")
     v = {}
@@ -832,8 +857,8 @@ def fig4_learning_curve(per_seed: pd.DataFrame, heads: dict, reward: pd.DataFram
         text = (f"**\"Total received reward\".** Q-learning: {int(a['seeds'])} seeds end at the paper's "
                 f"{int(a['length'])} actions, with a median sum of QN along the final path of {f1(a['qn_median'])} "
                 f"(settled-path sum: {a['formula']:.1f}; paper: {a['paper']}). Accelerated (#4 alt."
-                + (", the reading here that reaches a goal" if aql_reach == 0 and len(s_var) and
-                   f["qnof_reach"] > 0 else "")
+                + (", of the readings whose greedy run follows QT the one that reaches a goal" if aql_reach == 0
+                   and len(s_var) and f["qnof_reach"] > 0 else "")
                 + f"): {int(b['seeds'])} seeds end at {int(b['length'])} actions, sum of QN {f1(b['qn_median'])}, of "
                 f"QT {f1(b['qt_median'])} (settled-path sum: {b['formula']:.1f}; paper: {b['paper']}). The hypothesis "
                 "of METHOD.md #13 gets the size of the paper's numbers"

@@ -39,8 +39,7 @@ def pair_summaries(frame: pd.DataFrame, variant: str, example_q: np.ndarray, pai
     quartiles), and the seeds whose QN has converged (stays within ``tolerance`` times
     the optimal value of it to the end, :func:`aql.analysis.convergence.settle_episode`)
     with the median episode from which it has, over those seeds and over every seed (a seed whose
-    QN never converges counting as later than any; NaN, "never", when that median lies past the
-    last episode).
+    QN never converges counting as later than any; NaN, "never", when at least half never do).
     """
     frame = frame.sort_values(["seed", "episode"])
     n_seeds = frame["seed"].nunique()
@@ -74,7 +73,7 @@ def pair_summaries(frame: pd.DataFrame, variant: str, example_q: np.ndarray, pai
             "converged_from_median_episode": float(np.nanmedian(converged_from)) if converged.any() else np.nan,
             # over every seed, one that never converges later than any: NaN ("never") past the last episode
             "converged_from_median_all_episode": median_or_never(
-                np.where(converged, converged_from, n_episodes + 1), n_episodes),
+                np.where(converged, converged_from, np.inf), n_episodes),
             "final_updates_median": float(np.median(updates[:, -1])),
         })
     return pd.concat(episodes, ignore_index=True), summaries

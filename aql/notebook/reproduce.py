@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -55,8 +56,9 @@ ORDER = ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
 
 
 def notebooks() -> list[Path]:
-    """Every notebook, in :data:`ORDER`."""
-    found = sorted(NOTEBOOK_SOURCES.glob("*.ipynb"))
+    """Every notebook, in :data:`ORDER` (an executed copy run in a drawn world, ``<name>_world<k>``,
+    is an output, not a notebook)."""
+    found = sorted(p for p in NOTEBOOK_SOURCES.glob("*.ipynb") if not re.search(r"_world\d+$", p.stem))
     rank = {name: i for i, name in enumerate(ORDER)}
     return sorted(found, key=lambda p: (rank.get(p.stem, len(ORDER)), p.stem))
 
