@@ -362,6 +362,10 @@ def test_figure_world_zero_is_the_reconstruction_and_k_the_saved_cell():
     assert one.accelerated == {"blamed_pairs": "l+1", "greedy_values": "normal", "p_fail_decay": 1.0,
                                "q_fail_tau": "current", "q_normal_on_fail": True, "reblame": "replace"}
     assert (one.grid.cells == aql.load_map(MAPS_DIR / "consistent" / "consistent_1_scattered_180.txt").cells).all()
+    # of its accelerated reading, #4 and #10 differ from METHOD.md's defaults (QN not updated on a fail
+    # move, greedy run over QT); the other four are the defaults
+    assert one.changes == {"greedy_values": "normal", "q_normal_on_fail": True} and zero.changes == {}
+    assert (zero.title, one.title) == ("", "the inference's world 1 (map scattered_180)")
     saved = len(consistent_readings(MAPS_DIR / "consistent"))
     with pytest.raises(ParameterError, match=rf"world must be in \[0, {saved}\].*got {saved + 1}"):
         figure_world(saved + 1)

@@ -282,6 +282,20 @@ class World(NamedTuple):
     suffix: str
     label: str
 
+    @property
+    def changes(self) -> dict:
+        """Its reading of the accelerated algorithm's own options, where it differs from METHOD.md's
+        defaults (e.g. ``{"q_normal_on_fail": True, "greedy_values": "normal"}``): the row that runs it."""
+        from ..config import Config
+
+        defaults = Config()
+        return {k: v for k, v in self.accelerated.items() if getattr(defaults, k) != v}
+
+    @property
+    def title(self) -> str:
+        """How a figure's title names it: empty in the reconstruction."""
+        return f"the inference's world {self.rank} (map {self.map_name})" if self.rank else ""
+
 
 def figure_world(rank: int) -> World:
     """The world of a figure notebook's ``world`` parameter (:class:`World`)."""
