@@ -59,3 +59,30 @@ def test_pair_summaries_say_never_when_exactly_half_never_converge():
     _, (summary,) = pair_summaries(frame, "ql", np.zeros((3, 1)), PAIRS, tolerance=0.01)
     assert summary["converged_from_median_episode"] == 2.0
     assert math.isnan(summary["converged_from_median_all_episode"])
+
+
+def test_fig5_verdict_compares_every_seed_medians_and_counts_never_as_later():
+    """Three pairs: Q(1,1) both converge (300 vs 250: earlier by 50); Q(2,1) Q-learning never, the
+    accelerated algorithm 200 (earlier, no margin); Q(3,1) both never (left out). A comparison over the
+    converged seeds alone would have Q-learning's Q(2,1) at 100 and call it faster there."""
+    from aql.analysis import verdicts
+    from aql.analysis.convergence import PAPER
+
+    nan = float("nan")
+    rows = []
+    for variant, medians in (("ql", (300.0, nan, nan)), ("aql", (250.0, 200.0, nan))):
+        for pair, median, survivors in zip(("Q(1,1)", "Q(2,1)", "Q(3,1)"), medians, (290.0, 100.0, nan)):
+            rows.append({"variant": variant, "pair": pair, "seeds": 10, "never_updated": 0,
+                         "seeds_converged": 10 if median == median else 2, "converged_from_median_episode": survivors,
+                         "converged_from_median_all_episode": median, "optimal": 50.0, "final_q_median": 50.0,
+                         "final_updates_median": 3.0})
+    never = pd.DataFrame(rows)
+    pairs = pd.DataFrame({"pair": ["Q(1,1)", "Q(2,1)", "Q(3,1)"], "optimal": 50.0, "avoiding_path_length": 33})
+    frame = pd.DataFrame({"seed": range(10), "episode": 500, "outcome": "goal", "greedy_steps": 33})
+    text = verdicts.fig5_q_values(
+        never, pairs, {"ql": frame, "aql": frame}, paper_pairs=["Q(1,1)"], goal_entries=["a", "b"],
+        beside_fail=[], beside_unreachable=[], fail_under_goals=False, fail_pair=None, one_fail_update=-90.0,
+        tau_min=1.0, q_init=0.0, tolerance=0.01, shortest=33, paper=PAPER).text
+    assert ("earlier for 2 pair(s): Q(1,1) (250 vs 300; 10 vs 10 seeds), Q(2,1) (200 vs never; 10 vs 2 seeds); "
+            "not earlier for 0: none; and 1 pair(s) are left out") in text
+    assert "holds here under the default readings, by 50 to 50 episodes where it is earlier and both medians" in text
