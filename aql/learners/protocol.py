@@ -192,9 +192,9 @@ def greedy_path(world, q_normal, q_fail_table, settings, seed=0):
     return path[: steps + 1].copy(), GREEDY_ENDS[end]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
-                 trace_first, trace_last, trace_capacity):
+                 trace_first, trace_last, trace_capacity, stop):
     """The paper's protocol for one seed: :func:`protocol_loop` over the world's actions.
 
     In a world with the four actions of a grid, they are passed as the tuple
@@ -204,17 +204,22 @@ def run_protocol(world, st, rng, tie_rng, move_rng, tracked_states, tracked_acti
     (benchmarks/speed.py measures the loop against a plain C one). Any other
     number of actions runs the same loop with ``range(n_actions)``; the price
     is a second compilation of the loop when numba's cache is cold.
+
+    ``stop`` is a one-element array the loop reads between episodes (and every 2**20 training
+    steps): once it is not 0 the loop returns at once with what it has, which the caller
+    discards (:func:`aql.learners.stopping.call_stoppable`: Ctrl-C or SIGTERM during a run).
+    The loop runs without the GIL, so that the main thread can take a signal meanwhile.
     """
     if world.valid.shape[1] == len(GRID_ACTIONS):
         return protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
-                             trace_first, trace_last, trace_capacity, GRID_ACTIONS)
+                             trace_first, trace_last, trace_capacity, GRID_ACTIONS, stop)
     return protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
-                         trace_first, trace_last, trace_capacity, range(world.valid.shape[1]))
+                         trace_first, trace_last, trace_capacity, range(world.valid.shape[1]), stop)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_actions,
-                  trace_first, trace_last, trace_capacity, actions):
+                  trace_first, trace_last, trace_capacity, actions, stop):
     """The paper's protocol for one seed: Table I (or Table II with ``st.accelerated``).
 
     Per episode it records the training steps, failures and outcome, tau, the
@@ -280,6 +285,8 @@ def protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_act
     g_steps = 0
 
     for episode in range(1, n_episodes + 1):
+        if stop[0] != 0:  # Ctrl-C or SIGTERM: the caller discards this run
+            break
         tau_before = tau
         tau = temperature(episode - 1 + st.first_k, st.tau_max, st.tau_min)  # eq. (6)
         if st.p_fail_decay < 1.0 and episode > 1:
@@ -361,6 +368,8 @@ def protocol_loop(world, st, rng, tie_rng, move_rng, tracked_states, tracked_act
                     m = 0
                     position = -1
                     record_offset = n_recorded if (recording and not trace_overflow) else -1
+            if (steps & 0xFFFFF) == 0 and stop[0] != 0:  # a very long episode: stop inside it too
+                break
             if steps >= st.max_steps:
                 if st.max_steps_is_failure:  # METHOD.md #9: too long counts as a failure
                     ended = FAIL

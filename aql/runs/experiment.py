@@ -21,6 +21,7 @@ import numpy as np
 
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, PAPER_TRACKED_PAIRS, Config, ConfigError
 from ..learners.protocol import GREEDY_ENDS, OUTCOMES, run_protocol
+from ..learners.stopping import call_stoppable
 from ..world.grid import GridMap, action_index, load_map, state_index
 from ..world.transitions import World, build_world
 
@@ -198,9 +199,10 @@ def run_in_world(algorithm: str, seed: int, config: Config, world: World, where:
             f"got {trace_window}"
         )
     rng, tie_rng, move_rng = generators(seed, root_seed)
-    out = run_protocol(
-        world, config.settings(accelerated=algorithm == "aql"), rng, tie_rng, move_rng,
-        states, actions, int(first), int(last), int(trace_capacity) if trace_window else 0,
+    out = call_stoppable(  # Ctrl-C or SIGTERM: stopped within an episode, one clean exception
+        run_protocol, world, config.settings(accelerated=algorithm == "aql"), rng, tie_rng,
+        move_rng, states, actions, int(first), int(last),
+        int(trace_capacity) if trace_window else 0,
     )
     (train_steps, train_fails, outcome, tau, greedy_steps, greedy_end, g_normal, g_total,
      g_success, g_mean_steps, tracked_q, tracked_updates, new_pairs, new_states, fails_foreseen,
@@ -287,7 +289,8 @@ def run_bytes(config: Config, n_states: int, trace_capacity: int = 0) -> int:
     episodes = config.episodes * (14 * 8 + 2 * 4 * 8)
     greedy = 2 * (config.greedy_cap + 1) * 8
     trace = trace_capacity * 6 * 8
-    return tables + episodes + greedy + trace
+    ring = 2 * (2 * config.c + 1) * 8  # the last 2c + 1 pairs (eq. 4)
+    return tables + episodes + greedy + trace + ring
 
 
 def check_memory(needed: int, what: str) -> None:

@@ -30,7 +30,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..paths import PAPER_MAP
+from ..paths import PAPER_MAP, UnreadableFile, read_text_file
+
+MAP_FILE_LIMIT = 64 * 2**20  # bytes: a 5,000 x 5,000 map is 25 MB
 
 EAST, WEST, SOUTH, NORTH = 0, 1, 2, 3
 ACTION_NAMES = ("East", "West", "South", "North")
@@ -185,7 +187,9 @@ def load_map(path: str | Path | None = None) -> GridMap:
     """Load a map file; the default is the reconstruction of the paper's Fig. 3."""
     path = Path(path) if path is not None else PAPER_MAP
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text_file(path, MAP_FILE_LIMIT, "map file")
+    except UnreadableFile as error:
+        raise MapError(str(error)) from None
     except FileNotFoundError:
         raise MapError(f"{path}: no such map file") from None
     except (OSError, UnicodeDecodeError) as error:
@@ -197,28 +201,31 @@ def shortest_path(grid: GridMap) -> list[int] | None:
     """A fewest-action path from S to a goal that enters no fail cell (breadth-first).
 
     0-based states from S to the goal; ties broken by action order (East,
-    West, South, North). None if no goal is reachable.
+    West, South, North). None if no goal is reachable. The search runs over
+    plain Python lists, not numpy scalars: a comparison of numpy scalars can
+    swallow the exception a signal's handler raises (Ctrl-C or SIGTERM during
+    the check of a large map would be lost), and lists are faster here too.
     """
-    start = tuple(int(x) for x in np.argwhere(grid.cells == START)[0])
-    parent = {start: None}
+    height, width = grid.height, grid.width
+    cells = grid.cells.ravel().tolist()  # state = row * width + col
+    start = cells.index(START)
+    parent = {start: -1}
     queue = deque([start])
     while queue:
-        row, col = queue.popleft()
-        if grid.cells[row, col] == GOAL:
-            cells = [(row, col)]
-            while parent[cells[-1]] is not None:
-                cells.append(parent[cells[-1]])
-            return [grid.state_of(r, c) for r, c in reversed(cells)]
+        state = queue.popleft()
+        if cells[state] == GOAL:
+            path = [state]
+            while parent[path[-1]] >= 0:
+                path.append(parent[path[-1]])
+            return path[::-1]
+        row, col = divmod(state, width)
         for d_row, d_col in ACTION_MOVES:
-            nxt = (row + d_row, col + d_col)
-            if (
-                0 <= nxt[0] < grid.height
-                and 0 <= nxt[1] < grid.width
-                and nxt not in parent
-                and grid.cells[nxt] != FAIL
-            ):
-                parent[nxt] = (row, col)
-                queue.append(nxt)
+            r, c = row + d_row, col + d_col
+            if 0 <= r < height and 0 <= c < width:
+                nxt = r * width + c
+                if nxt not in parent and cells[nxt] != FAIL:
+                    parent[nxt] = state
+                    queue.append(nxt)
     return None
 
 
