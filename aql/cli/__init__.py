@@ -13,6 +13,8 @@ import importlib
 import signal
 import sys
 
+from ..learners.stopping import raise_if_signalled, record_signal, signal_handled
+
 COMMANDS = ("run", "summary", "sweep", "maps", "reproduce")
 
 
@@ -32,7 +34,13 @@ class Terminated(KeyboardInterrupt):
 
 
 def _terminate(signum, frame):
-    raise Terminated()
+    raise record_signal(Terminated())
+
+
+def _interrupt(signum, frame):
+    """Ctrl-C, as Python's own handler, recorded so that it is not lost where it is swallowed
+    (:mod:`aql.learners.stopping`)."""
+    raise record_signal(KeyboardInterrupt())
 
 
 def os_error_line(error: OSError) -> str:
@@ -103,10 +111,14 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is not threading.main_thread():
         return _main(argv)
     previous = signal.signal(signal.SIGTERM, _terminate)
+    previous_int = signal.getsignal(signal.SIGINT)
+    if previous_int is signal.default_int_handler:  # not where Ctrl-C is ignored (a background job)
+        signal.signal(signal.SIGINT, _interrupt)
     try:
         return _main(argv)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
 
 
 def _main(argv: list[str] | None) -> int:
@@ -125,8 +137,11 @@ def _main(argv: list[str] | None) -> int:
 
             return reproduce.main(argv[1:])
         args = build_parser().parse_args(argv)
-        return importlib.import_module(f"{__name__}.{args.command}").main(args)
+        code = importlib.import_module(f"{__name__}.{args.command}").main(args)
+        raise_if_signalled()  # a signal whose exception was swallowed is still reported
+        return code
     except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM during a sweep
+        signal_handled()
         print(f"\naql: {stop}" if str(stop) else "\naql: interrupted", file=sys.stderr)
         return 143 if getattr(stop, "signal_name", "") == "SIGTERM" else 130
     except BrokenPipeError:  # stdout closed early (piped into head, say): not an error of ours
@@ -148,7 +163,8 @@ def _main(argv: list[str] | None) -> int:
         print(f"aql: error: {os_error_line(error)}", file=sys.stderr)
         return 2
     except ValueError as error:  # a spec, store or map generation problem: one line too
-        if type(error).__name__ in ("SpecError", "StoreError", "MapGenerationError"):
+        if type(error).__name__ in ("SpecError", "StoreError", "MapGenerationError",
+                                    "SidecarConflict"):
             print(f"aql: error: {error}", file=sys.stderr)
             return 2
         raise

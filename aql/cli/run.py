@@ -26,7 +26,9 @@ import time
 from pathlib import Path
 
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config
+from ..learners.stopping import deferred_signals, raise_if_signalled
 from ..paths import PAPER_MAP
+from ..runs.store import temporary_name
 from . import UsageError, load_compiled_loop
 from .progress import ProgressBar
 
@@ -103,7 +105,9 @@ def check_output(out: Path, map_path: Path | None) -> tuple[Path, Path]:
 
     if out.suffix not in FORMATS:
         raise UsageError(f"--out {out}: expected a .csv or .parquet file")
-    sidecar, store = out.with_suffix(".json"), out.with_name(out.name + ".store")
+    from ..provenance import SidecarConflict, check_sidecar_free
+
+    store = out.with_name(out.name + ".store")
     parent = out.parent if str(out.parent) else Path(".")
     if parent.exists() and not parent.is_dir():
         raise UsageError(f"--out {out}: {parent} is a file, not a folder")
@@ -111,8 +115,13 @@ def check_output(out: Path, map_path: Path | None) -> tuple[Path, Path]:
         raise UsageError(f"--out {out}: folder {parent} does not exist")
     if out.is_dir():
         raise UsageError(f"--out {out}: is a folder; give a file name")
+    sidecar = out.with_suffix(".json")
     if sidecar.is_dir():
         raise UsageError(f"--out {out}: its sidecar {sidecar} is a folder")
+    try:
+        check_sidecar_free(out)  # X.parquet never replaces X.csv's sidecar, nor a user's X.json
+    except SidecarConflict as conflict:
+        raise UsageError(f"--out {conflict}") from None
     if store.exists() and not store.is_dir():
         raise UsageError(f"--out {out}: {store} (where the finished tasks are kept) is a file")
     if store.is_dir() and not (store / OWNER_FILE).is_file():
@@ -144,11 +153,12 @@ class TableWriter:
         self.ready: set[str] = set()
         self.written = 0  # entries of self.order written
         self.rows = 0
-        self.temporary = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+        self.temporary = temporary_name(out)
         self.writer = self.sink = None
 
     def stored(self, key: str) -> None:
         """Task ``key`` is in the store: write every task up to the first one that is not."""
+        raise_if_signalled()
         self.ready.add(key)
         while self.written < len(self.order) and self.order[self.written][1] in self.ready:
             self._write(*self.order[self.written])
@@ -224,7 +234,7 @@ def main(args) -> int:
     from ..runs.engine import Sweep, check_tasks_fit, plan, run_sweep
     from ..runs.records import EPISODE_ARRAYS
     from ..runs.spec import check_root_seed, format_seeds, make_spec, parse_seeds
-    from ..runs.store import StoreError, file_sha256, remove_if_no_work
+    from ..runs.store import StoreError, file_sha256, remove_if_no_work, remove_stale_temporaries
     from ..world.grid import load_map
 
     seeds = parse_seeds(args.seeds, "--seeds")
@@ -243,13 +253,16 @@ def main(args) -> int:
     started = time.perf_counter()
     points, keys, tasks = plan(spec)
     check_tasks_fit(tasks.values())  # before anything is made or compiled
-    made = own_store(store)
+    for leftover in (args.out, sidecar):  # what a run killed outright (kill -9) left
+        remove_stale_temporaries(leftover)
     if args.scheduler is None:  # on Dask the workers load it
         load_compiled_loop()
     bar = ProgressBar(f"{'+'.join(algorithms)}", enabled=not args.quiet)
     table = TableWriter(Sweep(store, spec, points, keys, tasks), args.out)
+    made = False
     try:
         try:
+            made = own_store(store)
             sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar,
                               stored=table.stored)
         except BaseException as error:
@@ -260,25 +273,31 @@ def main(args) -> int:
             raise
         finally:
             bar.close()
-        rows = table.finish()
+        raise_if_signalled()
+        with deferred_signals():  # the table, its sidecar and the store's removal: no signal between
+            rows = table.finish()
+            try:
+                write_sidecar(args.out, {
+                    "algorithms": algorithms,
+                    "seeds": args.seeds,
+                    "seed_ranges": format_seeds(seeds),  # every seed, as parse_seeds reads it: "0-999"
+                    "root_seed": args.root_seed,
+                    "tracked_pairs": [list(p) for p in sweep.tasks[sweep.keys[0][0]].tracked_pairs or ()]
+                    if tracked else None,
+                    "map": str(args.map or PAPER_MAP.name),
+                    "map_text": grid.to_text(),
+                    "config": {name: getattr(config, name) for name in Config.names()},
+                    "rows": rows,
+                    "format": args.out.suffix.lstrip("."),
+                    "table_sha256": file_sha256(args.out),
+                })
+            except BaseException:  # a table without its sidecar is not left: rerun to write both
+                args.out.unlink(missing_ok=True)
+                raise
+            if (store / OWNER_FILE).is_file():  # never a folder this command did not make
+                shutil.rmtree(store, ignore_errors=True)
     finally:
         table.discard()
-    write_sidecar(args.out, {
-        "algorithms": algorithms,
-        "seeds": args.seeds,
-        "seed_ranges": format_seeds(seeds),  # every seed, as parse_seeds reads it: "0-999"
-        "root_seed": args.root_seed,
-        "tracked_pairs": [list(p) for p in sweep.tasks[sweep.keys[0][0]].tracked_pairs or ()]
-        if tracked else None,
-        "map": str(args.map or PAPER_MAP.name),
-        "map_text": grid.to_text(),
-        "config": {name: getattr(config, name) for name in Config.names()},
-        "rows": rows,
-        "format": args.out.suffix.lstrip("."),
-        "table_sha256": file_sha256(args.out),
-    })
-    if (store / OWNER_FILE).is_file():  # never a folder this command did not make
-        shutil.rmtree(store, ignore_errors=True)
     if not args.quiet:
         print(f"wrote {args.out} ({rows} rows) in {time.perf_counter() - started:.1f} s",
               file=sys.stderr)

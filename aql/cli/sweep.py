@@ -6,6 +6,10 @@ whole table, one row per run (map, reading, algorithm, every option, seed,
 results), is written to ``DIR/runs.parquet``. ``--jobs`` local processes by
 default; ``--scheduler local`` runs a Dask LocalCluster in this process,
 ``--scheduler tcp://HOST:8786`` a running Dask cluster whose workers see DIR.
+``--as-stored`` computes nothing and writes nothing but the ``--table`` asked for
+(and its sidecar): it reads the store's runs as its manifest recorded them, once
+the store is checked against the spec (every grid point, the root seed, the
+seeds and their batches, what is recorded), and refuses any difference.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..learners.stopping import deferred_signals, raise_if_signalled
 from . import UsageError, load_compiled_loop
 from .progress import ProgressBar
 
@@ -32,9 +37,11 @@ def add_parser(commands) -> None:
                        help="also write the per-run table there (e.g. the committed "
                             "data/sweeps/NAME.parquet of a study)")
     sweep.add_argument("--as-stored", action="store_true",
-                       help="compute nothing: write the table (--table) of the runs the store holds, "
-                            "with the task keys its manifest recorded (runs computed by code that "
-                            "has changed since are read as they are)")
+                       help="compute nothing: check the store against the spec (every grid point, "
+                            "the root seed, the seeds) and write only the table asked for "
+                            "(--table) of the runs it holds, with the task keys its manifest "
+                            "recorded (runs computed by code that has changed since are read as "
+                            "they are)")
     sweep.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -67,51 +74,82 @@ def main(args) -> int:
         if args.table.is_dir():
             raise UsageError(f"--table {args.table}: is a folder")
         check_outside_stores(args.table, args.out)
+        from ..provenance import SidecarConflict, check_sidecar_free
+        from ..runs.store import remove_stale_temporaries
+
+        try:
+            check_sidecar_free(args.table)
+        except SidecarConflict as conflict:
+            raise UsageError(f"--table {conflict}") from None
+        for leftover in (args.table, args.table.with_suffix(".json")):
+            remove_stale_temporaries(leftover)
     spec = load_spec(args.spec)
     if args.seeds is not None:
         spec = spec.replace(seeds=parse_seeds(args.seeds, "--seeds"))
     started = time.perf_counter()
-    if args.as_stored:
-        from ..runs.engine import sweep_as_stored
+    if args.as_stored:  # a pure read: nothing is computed, and only the --table asked for is written
+        from ..runs.engine import read_manifest, sweep_as_stored
 
         sweep = sweep_as_stored(args.out, spec)
-    else:
-        if args.scheduler is None:  # on Dask the workers load it
-            load_compiled_loop()
-                # runs computed: grid points that an option cannot change (Q-learning under an option of
-        # the accelerated algorithm alone) share their tasks, so the table has more rows
-        bar = ProgressBar(spec.name, enabled=not args.quiet, unit="runs computed")
-        try:
-            sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)
-        finally:
-            bar.close()
+        rows = sum(len(sweep.tasks[key].seeds) for keys in sweep.keys for key in keys)
+        if args.table is not None:
+            manifest = read_manifest(sweep.root)
+            rows = write_table(sweep, args, spec, {
+                "result_code_fingerprint": manifest.get("code", "not recorded by the store"),
+                "computed_by_commit": manifest.get("code_commit", "not recorded by the store's "
+                                                   "manifest (written before it kept it)"),
+            })
+        if not args.quiet:
+            print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points read as stored in "
+                  f"{args.out}" + (f" -> {args.table}" if args.table else " (no --table: nothing "
+                                   "written)"), file=sys.stderr)
+        return 0
+    if args.scheduler is None:  # on Dask the workers load it
+        load_compiled_loop()
+    # runs computed: grid points that an option cannot change (Q-learning under an option of
+    # the accelerated algorithm alone) share their tasks, so the table has more rows
+    bar = ProgressBar(spec.name, enabled=not args.quiet, unit="runs computed")
+    try:
+        sweep = run_sweep(spec, args.out, args.jobs, args.scheduler, progress=bar)
+    finally:
+        bar.close()
+    raise_if_signalled()
     path, rows = write_runs(sweep)
     if args.table is not None:
-        from ..provenance import write_sidecar
         from ..runs.spec import code_fingerprint
 
-        import json
-
-        write_runs(sweep, args.table)
-        from ..runs.engine import computing_commit
-
-        manifest = json.loads((sweep.root / "manifest.json").read_text())
-        commit, fingerprint = computing_commit(sweep) if args.as_stored else ("", code_fingerprint())
-        sidecar = write_sidecar(args.table, {
-            "spec": spec.name, "spec_file": args.spec.name, "runs": rows,
-            "grid_points": len(sweep.points), "tasks": len(sweep.tasks),
-            "seeds": len(spec.seeds), "root_seed": spec.root_seed,
-            "result_code_fingerprint": fingerprint or manifest.get("code", "unknown"),
-            "computed_by_commit": commit or "the code of this sidecar's code_commit",
-        })
-        recorded = json.loads(sidecar.read_text())["code_commit"]
-        if recorded.endswith("+dirty"):  # said even with --quiet: tests/test_sidecars.py refuses it
-            print(f"aql sweep: warning: the code has uncommitted changes, so {sidecar} records "
-                  f"code_commit {recorded}; commit them, then write the table again with "
-                  "--as-stored before committing it", file=sys.stderr)
+        write_table(sweep, args, spec, {"result_code_fingerprint": code_fingerprint(),
+                                        "computed_by_commit": "the code of this sidecar's code_commit"})
     if not args.quiet:
         computed = sum(len(task.seeds) for task in sweep.tasks.values())
         print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points, from {computed} runs "
               f"computed in {len(sweep.tasks)} tasks, in {time.perf_counter() - started:.1f} s "
               f"-> {path}", file=sys.stderr)
     return 0
+
+
+def write_table(sweep, args, spec, computed_by: dict) -> int:
+    """Write the per-run table to ``--table`` and its sidecar (``computed_by``: the result code's
+    fingerprint and commit); returns the rows. Warns when the code has uncommitted changes."""
+    import json
+
+    from ..provenance import write_sidecar
+    from ..runs.engine import write_runs
+
+    with deferred_signals():  # the table and its sidecar: no signal between them
+        _, rows = write_runs(sweep, args.table)
+        try:
+            sidecar = write_sidecar(args.table, {
+                "spec": spec.name, "spec_file": args.spec.name, "runs": rows,
+                "grid_points": len(sweep.points), "tasks": len(sweep.tasks),
+                "seeds": len(spec.seeds), "root_seed": spec.root_seed, **computed_by,
+            })
+        except BaseException:  # a table without its sidecar is not left
+            args.table.unlink(missing_ok=True)
+            raise
+    recorded = json.loads(sidecar.read_text())["code_commit"]
+    if recorded.endswith("+dirty"):  # said even with --quiet: tests/test_sidecars.py refuses it
+        print(f"aql sweep: warning: the code has uncommitted changes, so {sidecar} records "
+              f"code_commit {recorded}; commit them, then write the table again with "
+              "--as-stored before committing it", file=sys.stderr)
+    return rows

@@ -42,7 +42,9 @@ from .store import (
     has_partitions,
     locked,
     read_partition,
+    remove_stale_temporaries,
     remove_temporaries,
+    temporary_name,
     write_json,
     write_partition,
 )
@@ -54,8 +56,13 @@ class Interrupted(KeyboardInterrupt):
     """The sweep was stopped (Ctrl-C or SIGTERM); finished tasks are kept in the store."""
 
     def __init__(self, done: int, total: int, root: Path, signal_name: str = "SIGINT"):
-        super().__init__(f"interrupted ({signal_name}): {done} of {total} tasks are done and "
-                         f"kept in {root}; rerun the same command to finish")
+        if done:
+            told = (f"interrupted ({signal_name}): {done} of {total} tasks are done and kept in "
+                    f"{root}; rerun the same command to finish")
+        else:
+            told = (f"interrupted ({signal_name}) before any of the {total} tasks finished; "
+                    "nothing half-written is left")
+        super().__init__(told)
         self.done, self.total, self.root, self.signal_name = done, total, root, signal_name
 
 
@@ -369,10 +376,24 @@ def plan(spec: Spec):
 
 
 def _manifest(spec: Spec, points, keys) -> dict:
+    from ..provenance import code_commit
+
     return {
         "name": spec.name, "spec_file": spec.path, "spec": spec.text, "code": code_fingerprint(),
+        "code_commit": code_commit(), "runs": run_identity(spec),
         "points": [_manifest_point(p, k) for p, k in zip(points, keys)],
     }
+
+
+def run_identity(spec: Spec) -> dict:
+    """What decides a sweep's runs besides its grid points (each point's map, reading, options
+    and algorithm): the root seed, the seeds and their batches, what is recorded. The manifest
+    keeps it, and a store is read as stored only for a spec with the same."""
+    from .spec import format_seeds
+
+    return {"root_seed": spec.root_seed, "seeds": format_seeds(spec.seeds),
+            "batch_seeds": spec.batch_seeds, "record_episodes": list(spec.record_episodes),
+            "tracked_pairs": None if spec.tracked_pairs is None else [list(p) for p in spec.tracked_pairs]}
 
 
 def _manifest_point(point, keys) -> dict:
@@ -438,6 +459,8 @@ def _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, t
         raise StoreError(f"{parts}: is not a folder (a damaged store); move {root} away or "
                          "write elsewhere")
     with locked(root):
+        for leftover in ("manifest.json", "runs.parquet"):  # what a kill -9 left
+            remove_stale_temporaries(root / leftover)
         write_json(root / "manifest.json", _manifest(spec, points, keys))
         remove_temporaries(parts)
         missing = []
@@ -508,7 +531,8 @@ def check_tasks_fit(tasks) -> None:
         if episodes > MAX_EPISODES:
             raise ConfigError(f"episodes={episodes}: at most {MAX_EPISODES:,} episodes per run")
         check_memory(run_bytes(task.config, task.source.n_states),
-                     f"one run (episodes={episodes}, greedy_cap={task.config.greedy_cap})")
+                     f"one run (episodes={episodes}, greedy_cap={task.config.greedy_cap}, "
+                     f"c={task.config.c})")
         arrays = len(task.record_episodes) + 2 * len(task.tracked_pairs or ())
         check_memory(len(task.seeds) * arrays * episodes * 8 * 2,  # its rows, then its table
                      f"one task of {len(task.seeds)} seeds x {episodes} episodes with "
@@ -524,7 +548,9 @@ def _is_done(parts, key, task) -> bool:
 
 
 def _raise_terminated(signum, frame):
-    raise Terminated()
+    from ..learners.stopping import record_signal
+
+    raise record_signal(Terminated())
 
 
 def open_sweep(root: str | Path, spec: Spec) -> Sweep:
@@ -546,7 +572,7 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
     import pyarrow.parquet as pq
 
     path = Path(path) if path is not None else sweep.root / "runs.parquet"
-    temporary = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    temporary = temporary_name(path)
     writer, rows, schema, pending, pending_rows = None, 0, None, [], 0
 
     def flush():
@@ -584,7 +610,8 @@ def sweep_as_stored(root: str | Path, spec: Spec) -> Sweep:
     partition is still checked against its key, seeds and checksums when read, and a bad one is
     refused by name: nothing is ever recomputed)."""
     root = Path(root)
-    recorded = read_manifest(root)["points"]
+    manifest = read_manifest(root)
+    recorded = manifest["points"]
     points, _, _ = plan(spec)
     if len(recorded) != len(points):
         raise StoreError(f"{root}: its manifest has {len(recorded)} grid points, the spec {len(points)}"
@@ -605,11 +632,30 @@ def sweep_as_stored(root: str | Path, spec: Spec) -> Sweep:
         keys.append(entry["tasks"])
         for key, task in zip(entry["tasks"], batches):
             tasks.setdefault(key, task)
+    check_run_identity(root, manifest, spec)
     bad = _bad_partitions(root / "parts", tasks)
     if bad:
         raise StoreError(f"{len(bad)} of {len(tasks)} tasks cannot be read as stored (nothing is "
                          f"computed); the first: {bad[0]}")
     return Sweep(root, spec, points, keys, tasks, recompute=False)
+
+
+def check_run_identity(root: Path, manifest: dict, spec: Spec) -> None:
+    """StoreError naming the first field of :func:`run_identity` in which the store's runs differ
+    from the spec's. A manifest written before it kept them gives the root seed of its spec's
+    text (the seeds are checked in every partition's footer, their batches by the task counts)."""
+    from ..config import DEFAULT_ROOT_SEED
+
+    wanted = run_identity(spec)
+    stored = manifest.get("runs")
+    if not isinstance(stored, dict):
+        text = manifest.get("spec") if isinstance(manifest.get("spec"), dict) else {}
+        stored = {"root_seed": text.get("root_seed", DEFAULT_ROOT_SEED)}
+    for name, value in wanted.items():
+        if name in stored and stored[name] != value:
+            raise StoreError(f"{root}: its runs are of {name} {stored[name]!r}, the spec's of "
+                             f"{value!r}: the store is of another spec, so its runs are not "
+                             "this spec's (nothing is written)")
 
 
 def read_manifest(root: Path) -> dict:
@@ -642,43 +688,6 @@ def _bad_partitions(parts: Path, tasks: dict) -> list[BadPartition]:
         except BadPartition as error:
             bad.append(error)
     return bad
-
-
-def computing_commit(sweep: Sweep) -> tuple[str, str]:
-    """(commit, fingerprint) of the code that computed a store's runs: the newest commit whose
-    result modules (aql.runs.spec.RESULT_MODULES) give the key of the store's first task; ('', '')
-    outside git or if none does. For a store whose manifest did not record its code."""
-    import hashlib
-    import subprocess
-
-    from ..paths import ROOT
-    from .spec import RESULT_MODULES
-
-    key = sweep.keys[0][0]
-    task = sweep.tasks[key]
-    files = [f"aql/{name}.py" for name in RESULT_MODULES]
-    try:
-        commits = subprocess.run(["git", "log", "--format=%H", "--", *files], cwd=ROOT,
-                                 capture_output=True, text=True, check=True).stdout.split()
-    except (OSError, subprocess.CalledProcessError):
-        return "", ""
-    import aql.runs.spec as spec_module
-
-    for commit in commits:
-        digest = hashlib.sha256()
-        for name in files:
-            digest.update(subprocess.run(["git", "show", f"{commit}:{name}"], cwd=ROOT,
-                                         capture_output=True, check=True).stdout)
-        fingerprint = digest.hexdigest()
-        saved = spec_module.code_fingerprint
-        spec_module.code_fingerprint = lambda f=fingerprint: f
-        try:
-            matches = task.key() == key
-        finally:
-            spec_module.code_fingerprint = saved
-        if matches:
-            return commit, fingerprint
-    return "", ""
 
 
 def load_runs(store: str | Path):

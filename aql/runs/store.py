@@ -283,9 +283,47 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
+def temporary_name(path: Path) -> Path:
+    """Where ``path`` is written before it is renamed into place: ``.NAME.tmp-PID`` beside it
+    (:func:`remove_stale_temporaries` knows the pattern)."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def remove_stale_temporaries(path: Path) -> int:
+    """Delete the temporary files of ``path`` (``.NAME.tmp-PID``) that a process killed outright
+    (``kill -9``, a power cut) left behind: those whose process is no longer running. Call it
+    before a command writes ``path``; how many it removed."""
+    removed = 0
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        candidates = list(folder.glob(f".{_glob_escape(path.name)}.tmp-*"))
+    except OSError:
+        return 0
+    for candidate in candidates:
+        pid = candidate.name.rsplit(".tmp-", 1)[1].split("-", 1)[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not _is_running(int(pid)):
+            candidate.unlink(missing_ok=True)
+            removed += 1
+    return removed
+
+
+def _glob_escape(name: str) -> str:
+    return "".join(f"[{c}]" if c in "*?[" else c for c in name)
+
+
+def _is_running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process: running
+        return True
+    return True
+
+
 def write_json(path: Path, data) -> None:
     """Write JSON atomically (temporary file, then rename); no temporary file is left if it fails."""
-    temporary = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+    temporary = temporary_name(path)
     try:
         temporary.write_text(json.dumps(data, indent=1, sort_keys=True, default=str) + "\n")
         os.replace(temporary, path)
