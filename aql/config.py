@@ -23,6 +23,10 @@ PAPER_TRACKED_PAIRS = ((394, 1), (394, 2), (191, 4), (67, 1))
 CONVERGENCE_RULES = ("stable", "first_goal")
 
 
+# Every integer parameter reaches the compiled loop as a 64-bit integer (Settings).
+INT64_LIMIT = 2**63
+
+
 class ConfigError(ValueError):
     """A parameter with a wrong type or out of range; the message names it."""
 
@@ -138,6 +142,9 @@ class Config:
                 raise ConfigError(
                     f"{f.name} must be {f.type}, got {value!r} ({type(value).__name__})"
                 )
+            if expected is int and not -INT64_LIMIT <= value < INT64_LIMIT:
+                raise ConfigError(f"{f.name} must be a 64-bit integer (below 2**63 in size), "
+                                  f"got {value}")
             if expected is float and not math.isfinite(value):
                 raise ConfigError(f"{f.name} must be a finite number, got {value!r}")
             choices = f.metadata["choices"]
@@ -157,6 +164,8 @@ class Config:
         need(self.tau_max >= self.tau_min,
              f"tau_max must be >= tau_min ({self.tau_min}), got {self.tau_max}")
         need(self.c >= 1, f"c must be >= 1, got {self.c}")
+        need(2 * self.c + 1 < INT64_LIMIT,  # the trace of the last 2c + 1 pairs (eq. 4)
+             f"c must be below 2**62 (the trace keeps 2c + 1 pairs), got {self.c}")
         need(0.0 < self.p_min < 1.0, f"p_min must be in (0, 1), got {self.p_min}")
         need(0.0 < self.p_max < 1.0, f"p_max must be in (0, 1), got {self.p_max}")
         need(self.p_min < self.p_max,
@@ -169,6 +178,9 @@ class Config:
         need(0.0 <= self.slip < 1.0, f"slip must be a probability in [0, 1), got {self.slip}")
         need(self.greedy_rollouts >= 1,
              f"greedy_rollouts must be >= 1, got {self.greedy_rollouts}")
+        need(self.episodes * self.greedy_rollouts < INT64_LIMIT,  # greedy runs are numbered
+             f"episodes x greedy_rollouts must be below 2**63, got {self.episodes} x "
+             f"{self.greedy_rollouts}")
 
     def replace(self, **changes) -> "Config":
         unknown = sorted(set(changes) - set(self.names()))

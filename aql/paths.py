@@ -28,3 +28,24 @@ STORE_DIR = Path(os.environ.get("AQL_STORE") or ROOT / "build" / "sweeps")
 # numba's compiled code: beside the package in a checkout (as before), under the root otherwise.
 CACHE_DIR = Path(os.environ.get("NUMBA_CACHE_DIR")
                  or (PACKAGE_DIR / "__pycache__" if CHECKOUT else ROOT / "build" / "numba-cache"))
+
+
+class UnreadableFile(ValueError):
+    """A path that is not a regular file, or larger than what may be read of it."""
+
+
+def read_text_file(path: Path, limit: int, what: str) -> str:
+    """The UTF-8 text of ``path``, refused (:class:`UnreadableFile`, one line naming ``what``)
+    before anything is read if it is not a regular file (a device such as /dev/zero or a FIFO
+    would be read forever, or block), or if it holds more than ``limit`` bytes. FileNotFoundError,
+    other OSErrors and UnicodeDecodeError go to the caller."""
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        kind = "a folder" if path.is_dir() else "not a regular file (a device, FIFO or socket)"
+        raise UnreadableFile(f"{path}: is {kind}, not a {what}")
+    with open(path, "rb") as handle:
+        data = handle.read(limit + 1)
+    if len(data) > limit:
+        raise UnreadableFile(f"{path}: larger than {limit // 2**20} MiB, more than a {what} "
+                             "can be")
+    return data.decode("utf-8")

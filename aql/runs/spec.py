@@ -51,7 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config, ConfigError
-from ..paths import MAPS_DIR
+from ..paths import MAPS_DIR, UnreadableFile, read_text_file
 
 
 class SpecError(ValueError):
@@ -65,6 +65,8 @@ MAX_GRID_POINTS = 10_000  # worlds x readings x option combinations x algorithms
 MAX_TASKS = 100_000  # grid points x batches of seeds (the manifest lists every one)
 MAX_GENERATED_MAPS = 10_000  # maps per family of a generate: block (or aql maps generate)
 MAX_EPISODES = 1_000_000  # training episodes per run
+SPEC_FILE_LIMIT = 2**20  # bytes of a spec file (the largest committed spec is 16 kB)
+MAX_SPEC_DEPTH = 32  # levels of nested lists and mappings in a spec (the committed ones use 6)
 
 KEYS = {
     "name": "a label for the sweep",
@@ -746,7 +748,13 @@ def load_spec(path: str | Path) -> Spec:
 
     path = Path(path)
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=unique_key_loader())
+        text = read_text_file(path, SPEC_FILE_LIMIT, "sweep spec (YAML)")
+        data = yaml.load(text, Loader=unique_key_loader())
+    except UnreadableFile as error:
+        raise SpecError(str(error)) from None
+    except RecursionError:
+        raise SpecError(f"{path}: nested more deeply than a spec can be (at most "
+                        f"{MAX_SPEC_DEPTH} levels)") from None
     except FileNotFoundError:
         raise SpecError(f"{path}: no such spec file") from None
     except (OSError, UnicodeDecodeError) as error:
@@ -755,7 +763,25 @@ def load_spec(path: str | Path) -> Spec:
         mark = getattr(error, "problem_mark", None)
         where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
         raise SpecError(f"{path}{where}: not valid YAML ({getattr(error, 'problem', error)})") from None
+    if nesting_depth(data) > MAX_SPEC_DEPTH:
+        raise SpecError(f"{path}: nested more deeply than a spec can be (at most "
+                        f"{MAX_SPEC_DEPTH} levels)")
     return parse_spec(data, path)
+
+
+def nesting_depth(data) -> int:
+    """How deeply lists and mappings nest in ``data`` (a scalar: 0), counted without recursion."""
+    deepest, stack = 0, [(data, 1)]
+    while stack:
+        item, depth = stack.pop()
+        children = item.values() if isinstance(item, dict) else item if isinstance(item, list) else None
+        if children is None:
+            continue
+        deepest = max(deepest, depth)
+        if depth > MAX_SPEC_DEPTH:  # deep enough to refuse: stop counting
+            break
+        stack.extend((child, depth + 1) for child in children)
+    return deepest
 
 
 def map_source(grid) -> MapSource:
