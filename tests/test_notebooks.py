@@ -175,14 +175,16 @@ def test_batch_runner_rejects_an_unknown_parameter_before_running():
 def test_batch_runner_refuses_a_bad_parameter_before_any_kernel(tmp_path):
     """A wrong type or an unknown name is refused before any kernel starts: one line, exit code 2,
     no copy in build/failed/."""
-    failed = reproduce.FAILED_DIR / "fig3_map.ipynb"
-    before = failed.stat().st_mtime_ns if failed.exists() else None
-    for extra, message in ((["-p", "map_file", "5"], "fig3_map: parameter map_file must be str, "
-                                                     "got 5 (int)"),
-                           (["-p", "n_sedes", "3"], "unknown parameter n_sedes for fig3_map")):
+    failed = [reproduce.FAILED_DIR / f"{name}.ipynb" for name in ("fig3_map", "fig4_learning_curve")]
+    before = [path.stat().st_mtime_ns if path.exists() else None for path in failed]
+    # (a str parameter takes the text as typed: -p map_file 5 is the file name "5")
+    for name, extra, message in (
+            ("fig4_learning_curve", ["-p", "n_seeds", "abc"],
+             "fig4_learning_curve: parameter n_seeds must be int, got 'abc' (str)"),
+            ("fig3_map", ["-p", "n_sedes", "3"], "unknown parameter n_sedes for fig3_map")):
         started = time.perf_counter()
         result = subprocess.run(
-            [sys.executable, "-m", "aql", "reproduce", "fig3_map", *extra, "--output-dir", str(tmp_path)],
+            [sys.executable, "-m", "aql", "reproduce", name, *extra, "--output-dir", str(tmp_path)],
             capture_output=True, text=True, cwd=tmp_path, timeout=300,
         )
         assert result.returncode == 2, result.stderr
@@ -190,7 +192,7 @@ def test_batch_runner_refuses_a_bad_parameter_before_any_kernel(tmp_path):
         assert len(lines) == 1 and lines[0].startswith(f"reproduce: error: {message}"), result.stderr
         assert time.perf_counter() - started < 60
     assert not (tmp_path / "notebooks").exists()
-    assert (failed.stat().st_mtime_ns if failed.exists() else None) == before
+    assert [path.stat().st_mtime_ns if path.exists() else None for path in failed] == before
     for path in reproduce.notebooks():  # no -p: nothing to refuse
         reproduce.check_given(path, {})
     reproduce.check_given(NOTEBOOKS_DIR / "fig4_learning_curve.ipynb", {"n_seeds": 20})

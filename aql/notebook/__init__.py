@@ -41,9 +41,19 @@ class ParameterError(ValueError):
 def check_parameters(namespace: dict, ranges: dict | None = None) -> dict:
     """Check the parameters cell's names: each value against its annotation, then its range.
 
-    ``ranges`` maps a name to ``(low, high)``, inclusive, either end ``None``
-    for unbounded. Returns ``{name: value}`` of every parameter.
+    An int given for a float becomes that float (refused if too large for one); every integer
+    must fit in 64 bits (|value| < 2**63: numpy and the compiled loop hold no larger one), every
+    float must be finite. ``ranges`` maps a name to ``(low, high)``, inclusive, either end
+    ``None`` for unbounded. A value shown in a message is cut to 60 characters. Returns
+    ``{name: value}`` of every parameter.
     """
+    def shown(value) -> str:  # repr, cut short (a huge integer has no repr beyond 4300 digits)
+        try:
+            text = repr(value)
+        except ValueError:
+            return f"an integer of {value.bit_length()} bits"
+        return text if len(text) <= 60 else f"{text[:57]}..."
+
     annotations = namespace.get("__annotations__", {})
     if not annotations:
         raise ParameterError("no annotated parameters found (is the parameters cell run?)")
@@ -53,11 +63,19 @@ def check_parameters(namespace: dict, ranges: dict | None = None) -> dict:
         expected = _TYPES.get(kind)
         value = namespace.get(name)
         if expected is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:
+                raise ParameterError(f"parameter {name} must be finite, got {shown(value)} "
+                                     "(too large for a float)") from None
         elif expected is not None and (
             not isinstance(value, expected) or (expected is int and isinstance(value, bool))
         ):
-            raise ParameterError(f"parameter {name} must be {kind}, got {value!r} ({type(value).__name__})")
+            raise ParameterError(f"parameter {name} must be {kind}, got {shown(value)} "
+                                 f"({type(value).__name__})")
+        if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 2**63:
+            raise ParameterError(f"parameter {name} must be a 64-bit integer (|value| < 2**63), "
+                                 f"got {shown(value)}")
         if isinstance(value, float) and not math.isfinite(value):
             raise ParameterError(f"parameter {name} must be finite, got {value!r}")
         values[name] = value
@@ -67,7 +85,7 @@ def check_parameters(namespace: dict, ranges: dict | None = None) -> dict:
         value = values[name]
         if (low is not None and value < low) or (high is not None and value > high):
             bounds = f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
-            raise ParameterError(f"parameter {name} must be in {bounds}, got {value!r}")
+            raise ParameterError(f"parameter {name} must be in {bounds}, got {shown(value)}")
     namespace.update(values)
     return values
 

@@ -9,10 +9,14 @@ others, and the run exits non-zero naming each that failed (its executed
 copy is kept in build/failed/). With default parameters the executed
 notebook replaces the committed one, normalised so that the same code gives
 the same file: papermill's timestamps, durations and paths are removed.
-Parameters given with ``-p`` are checked against the notebook's own list and
-the types its parameters cell declares (``papermill.inspect_notebook``), for
-every selected notebook before any kernel starts (a bad one: one line and
-exit code 2), since papermill only warns on unknown names; such a rerun writes its notebooks, data and figures under
+A ``-p`` value is read as YAML (3, 0.5, true), except for a parameter the
+notebooks declare ``str``, which takes the text exactly as typed (``-p
+map_file ''`` is the empty default). Parameters given with ``-p`` are checked
+against the notebook's own list and the types its parameters cell declares
+(``papermill.inspect_notebook``; an integer must fit in 64 bits), for every
+selected notebook before any kernel starts (a bad one: one line and exit
+code 2, as for a bad argument), since papermill only warns on unknown names;
+such a rerun writes its notebooks, data and figures under
 ``--output-dir`` (or ``-p output_dir``) instead, leaving the repository's
 alone. A relative path given for a ``*_file``, ``*_dir`` or ``*_table``
 parameter, like ``--output-dir``, is read from the caller's working directory.
@@ -74,12 +78,53 @@ def normalise(path: Path) -> None:
     nbformat.write(notebook, path)
 
 
-def parse_value(text: str):
-    """A ``-p`` value as papermill's command line reads it (YAML scalars: 3, 0.5, true, text)."""
+class Parser(argparse.ArgumentParser):
+    """The command line of ``aql reproduce``; a bad argument (``-p NAME`` without a value, say)
+    gets one line, ``reproduce: error: ...``, and exit code 2, without argparse's usage."""
+
+    def error(self, message):
+        print(f"reproduce: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
+def parse_value(text: str, kind: str | None = None):
+    """A ``-p`` value: for a parameter declared ``str`` (``kind``), the text exactly as typed
+    (``''`` stays empty, ``5`` stays text); otherwise as papermill's command line reads it, a
+    YAML scalar (3, 0.5, true, text), or the text if it is not YAML (or an integer of more
+    digits than Python converts)."""
+    if kind == "str":
+        return text
     try:
         return yaml.safe_load(text)
-    except yaml.YAMLError:
+    except (yaml.YAMLError, ValueError):
         return text
+
+
+def declared_types(paths) -> dict[str, dict[str, str]]:
+    """``{parameter: {notebook: type}}``: the type each notebook's parameters cell declares for
+    each of its parameters (``inferred_type_name`` of ``papermill.inspect_notebook``)."""
+    declared: dict[str, dict[str, str]] = {}
+    for path in paths:
+        for name, parameter in papermill.inspect_notebook(str(path)).items():
+            declared.setdefault(name, {})[path.stem] = parameter["inferred_type_name"]
+    return declared
+
+
+def parse_parameters(pairs, paths) -> dict:
+    """The ``-p NAME VALUE`` pairs as ``{name: value}`` (:func:`parse_value`), each with the type
+    the notebooks at ``paths`` declare for it; ValueError if they declare it ``str`` in one and
+    another type in another (the same text cannot be both). A name no notebook declares is read
+    as YAML (:func:`check_names` refuses it later)."""
+    declared = declared_types(paths)
+    parameters = {}
+    for name, text in pairs:
+        kinds = declared.get(name, {})
+        if "str" in kinds.values() and len(set(kinds.values())) > 1:
+            raise ValueError(f"-p {name}: declared as "
+                             + ", ".join(f"{kind} in {notebook}" for notebook, kind in kinds.items())
+                             + "; give these notebooks one at a time")
+        parameters[name] = parse_value(text, "str" if "str" in kinds.values() else None)
+    return parameters
 
 
 PATH_SUFFIXES = ("_file", "_dir", "_table")
@@ -176,13 +221,17 @@ def echo_progress():
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``aql reproduce [NAME ...] [-p NAME VALUE ...] [--output-dir DIR]``: execute the chosen
+    notebooks (all by default) in turn. Returns 0 if every one ran, 1 if any failed, 2 for a
+    bad notebook name or parameter, refused with one line before any kernel starts (a bad
+    argument exits 2 with one line, :class:`Parser`)."""
     names = [p.stem for p in notebooks()]
     epilog = ("notebooks, in the order they run (a later one may read an earlier one's data):\n"
               + "\n".join(f"  {name}" for name in names)
               + "\n\nexamples:\n  aql reproduce                       # every notebook, in place"
               "\n  aql reproduce fig3_map fig4_learning_curve"
               "\n  aql reproduce fig4_learning_curve -p n_seeds 200 --output-dir build/rerun\n")
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="aql reproduce", epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Execute notebooks headlessly through papermill, each in its own kernel. With "
                     "default parameters an executed notebook replaces the committed one; with -p "
@@ -201,8 +250,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"reproduce: no notebook {', '.join(missing)} (have: {', '.join(available)})",
               file=sys.stderr)
         return 2
-    parameters = {name: parse_value(value) for name, value in args.parameter}
+    try:
+        parameters = parse_parameters(args.parameter, [available[name] for name in chosen])
+    except ValueError as error:
+        print(f"reproduce: error: {error}", file=sys.stderr)
+        return 2
     if "output_dir" in parameters:  # -p output_dir X is --output-dir X
+        if parameters["output_dir"] in ("", None):
+            print("reproduce: error: -p output_dir: give a folder (empty means the repository's "
+                  "own, which a rerun with -p never writes)", file=sys.stderr)
+            return 2
         if args.output_dir is not None and Path(str(parameters["output_dir"])) != args.output_dir:
             print("reproduce: -p output_dir and --output-dir disagree; give one", file=sys.stderr)
             return 2
