@@ -3,12 +3,32 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 from pathlib import Path
 
 from ..config import DEFAULT_ROOT_SEED
-from . import UsageError
+from . import Terminated, UsageError
+
+
+class WriteFailed(OSError):
+    """Writing the maps failed; the message is the one line shown: what failed and what of the
+    run is left (aql.cli prints an OSError without errno as its message)."""
+
+    def __init__(self, line: str):
+        super().__init__(None, line)
+
+
+class MapsTerminated(Terminated):
+    """SIGTERM while ``maps generate`` ran: one line saying what of the run is left (exit 143)."""
+
+    def __init__(self, line: str):
+        super().__init__(line)
+        self.line = line
+
+    def __str__(self):
+        return self.line
 
 
 def add_parser(commands) -> None:
@@ -20,7 +40,9 @@ def add_parser(commands) -> None:
         "generate", help="draw maps per family, write them and an index.csv of their features",
         description="Draw COUNT maps of each family from its prior, keeping the first draw "
                     "that meets every constraint the paper's text fixes (aql.world.mapgen); "
-                    "write DIR/<family>_<index>.txt and DIR/index.csv.",
+                    "write DIR/<family>_<index>.txt and DIR/index.csv. All or nothing: if "
+                    "the command fails (a full disk, Ctrl-C, ...) it leaves nothing behind, "
+                    "every file it overwrote as it was and no folder it made.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="families:\n" + "\n".join(f"  {name:<10} {family.description}"
                                          for name, family in FAMILIES.items()),
@@ -80,6 +102,58 @@ def check_out_dir(out: Path) -> None:
         raise UsageError(f"--out {out}: folder {existing} is not writable")
 
 
+def what_failed(error: BaseException) -> str:
+    """What stopped the command, in a few words."""
+    if isinstance(error, Terminated):
+        return "terminated (SIGTERM)"
+    if isinstance(error, KeyboardInterrupt):
+        return "interrupted"
+    if isinstance(error, OSError):
+        where = f"{error.filename}: " if error.filename else ""
+        if error.errno == errno.ENOSPC:
+            return f"{where}no space left on the device"
+        return f"{where}{error.strerror or error}"
+    return f"{type(error).__name__}: {error}"
+
+
+def what_is_left(rolled_back) -> str:
+    """What a failed write left (aql.world.mapgen.RolledBack): nothing."""
+    if rolled_back.removed_folders:
+        return (f"nothing of this run is left: the folder {rolled_back.removed_folders[0]} "
+                "it made is removed again")
+    if rolled_back.out_dir.is_dir():
+        return f"nothing of this run is left in {rolled_back.out_dir}"
+    return f"nothing of this run is left ({rolled_back.out_dir} was not made)"
+
+
+def stopped(error: KeyboardInterrupt | OSError) -> BaseException:
+    """The exception that ends the command, its one line saying what failed and, as far as it is
+    known, what of the run is left: Ctrl-C exit 130, SIGTERM 143, else exit 2.
+
+    A write the failure rolled back (the exception's ``rolled_back``) has left nothing: no
+    temporary, no new file, every overwritten file as it was, no folder it made. An interrupt
+    that came after the last file was in place (every map is written then) or before the
+    writing began says no more than that; a failed clean-up names what is left.
+    """
+    from ..world.mapgen import CleanupFailed
+
+    cause = error.__cause__ if isinstance(error, CleanupFailed) else error
+    if cause is None:  # every map written, but a kept old file could not be removed
+        return WriteFailed(f"every map is written to {error.out_dir}, but {error}")
+    line = what_failed(cause)
+    if isinstance(error, CleanupFailed):
+        line = f"{line}; {error}"
+    elif getattr(error, "rolled_back", None) is not None:
+        line = f"{line}; {what_is_left(error.rolled_back)}"
+        if isinstance(error, OSError) and error.errno == errno.ENOSPC:
+            line += "; free some space and rerun"
+    if isinstance(cause, Terminated):
+        return MapsTerminated(line)
+    if isinstance(cause, KeyboardInterrupt):
+        return KeyboardInterrupt(line)
+    return WriteFailed(line)
+
+
 def main(args) -> int:
     from ..world.mapgen import MapGenerationError, generate
 
@@ -100,6 +174,8 @@ def main(args) -> int:
         maps = generate(args.count, args.root_seed, families, constraints, out_dir=args.out)
     except MapGenerationError as error:
         raise UsageError(str(error)) from None
+    except (KeyboardInterrupt, OSError) as error:
+        raise stopped(error) from None
     for name in dict.fromkeys(g.family for g in maps):
         drawn = [g for g in maps if g.family == name]
         draws = sum(g.draws for g in drawn)

@@ -53,9 +53,12 @@ reachable goal; the goals then lie at the far corner or edge from state 1
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import math
 import os
+import re
+import shutil
 from collections import Counter
 from dataclasses import dataclass, fields
 from functools import lru_cache
@@ -726,27 +729,264 @@ def index_rows(maps: list[GeneratedMap]) -> tuple[list[str], list[list]]:
     return columns, rows
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` (UTF-8, '\\n' line ends) to a temporary name beside ``path``, then rename
-    it, so an interrupted run leaves no half-written file."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(text, encoding="utf-8", newline="\n")
-    os.replace(temporary, path)
-
-
-def write_maps(maps: list[GeneratedMap], out_dir: str | Path) -> Path:
-    """Write every map to out_dir/<family>_<index:03d>.txt and out_dir/index.csv; return the
-    folder."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for g in maps:
-        _write_atomically(out_dir / map_file_name(g), map_text(g))
+def index_text(maps: list[GeneratedMap]) -> str:
+    """index.csv's text (:func:`index_rows`; '\\n' line ends)."""
     columns, rows = index_rows(maps)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(columns)
     writer.writerows(rows)
-    _write_atomically(out_dir / "index.csv", buffer.getvalue())
+    return buffer.getvalue()
+
+
+# Writing is undone on failure. Every output file goes through a temporary beside it,
+# '.<name>.tmp-<pid>', renamed over the file; a file that is already there is first kept
+# under a second name, '.<name>.tmp-<pid>.old' (a hard link: no copy, no space), so that a
+# failure can put it back. Both names start with '.<name>.tmp', the names a later run removes
+# when the process of the pid in them is gone (a kill -9 leaves them behind).
+
+class RolledBack(NamedTuple):
+    """What :func:`write_maps` (or :func:`generate` with out_dir) left after a failure,
+    attached to the exception it re-raises as its ``rolled_back`` attribute: nothing of the
+    call is left in ``out_dir``; ``removed_folders`` (outermost first) are the folders it had
+    made, and removed again."""
+
+    out_dir: Path
+    removed_folders: tuple[Path, ...]
+
+
+class CleanupFailed(OSError):
+    """Cleaning up after a write of maps failed: ``left`` names each path of the run still
+    there, with the reason. Raised from the exception that ended the write, if any."""
+
+    def __init__(self, out_dir: Path, left: list[str]):
+        super().__init__(f"could not clean up after this run in {out_dir}: {'; '.join(left)}")
+        self.out_dir = out_dir
+        self.left = left
+
+
+def _temporary_name(path: Path) -> Path:
+    """Where ``path``'s new text is written before it is renamed into place."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def _kept_name(path: Path) -> Path:
+    """Where the file ``path`` held before this run is kept until the run is done."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}.old")
+
+
+# '.<name>.tmp' (the name before the pid was part of it), '.<name>.tmp-<pid>' and
+# '.<name>.tmp-<pid>.old'.
+_TEMPORARY = re.compile(r"\.(?P<name>.+)\.tmp(?:-(?P<pid>[0-9]+)(?:\.old)?)?")
+
+
+def _process_alive(pid: int) -> bool:
+    """Whether ``pid`` is a running process other than this one (a temporary with this
+    process's own pid is an earlier process's that had the same pid)."""
+    if os.name != "posix":  # os.kill(pid, 0) would end the process on Windows: keep its files
+        return True
+    if pid <= 0 or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    except (OverflowError, OSError):  # not a pid at all
+        return False
+    return True
+
+
+def _remove_stale_temporaries(out_dir: Path, names) -> None:
+    """Remove the temporaries of ``names`` in ``out_dir`` that earlier runs left behind: every
+    '.<name>.tmp*' of :data:`_TEMPORARY`'s form whose pid is no running process (those of a
+    run still writing are left alone). Other files are never touched."""
+    with os.scandir(out_dir) as entries:
+        stale = [entry.name for entry in entries
+                 if (match := _TEMPORARY.fullmatch(entry.name)) and match["name"] in names
+                 and not entry.is_dir(follow_symlinks=False)
+                 and not (match["pid"] and _process_alive(int(match["pid"])))]
+    for name in stale:
+        (out_dir / name).unlink(missing_ok=True)
+
+
+def missing_folders(folder: str | Path) -> list[Path]:
+    """``folder`` and those of its parents that do not exist, outermost first: the folders
+    writing into ``folder`` makes."""
+    missing = []
+    folder = Path(folder)
+    while not folder.exists() and folder.parent != folder:
+        missing.append(folder)
+        folder = folder.parent
+    return missing[::-1]
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8, '\\n' line ends) to a temporary name beside ``path``, then rename
+    it over ``path``, so that ``path`` is never half-written: it is either what it was or the
+    whole new text. The temporary never outlives the call. An OSError while writing it names
+    ``path``, the file asked for (the temporary is gone by then)."""
+    temporary = _temporary_name(path)
+    try:
+        try:
+            temporary.write_text(text, encoding="utf-8", newline="\n")
+        except OSError as error:
+            if error.filename == str(temporary):
+                error.filename = str(path)
+            raise
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def _keep(path: Path, kept: Path) -> None:
+    """Keep the file (or symlink) ``path`` as ``kept`` too: a hard link, or a copy where the
+    file system has none."""
+    kept.unlink(missing_ok=True)  # a leftover of this pid's, from an earlier process
+    try:
+        os.link(path, kept, follow_symlinks=False)
+    except NotImplementedError:
+        shutil.copy2(path, kept, follow_symlinks=False)
+    except OSError as error:
+        if error.errno not in _NO_HARD_LINK:
+            raise
+        shutil.copy2(path, kept, follow_symlinks=False)
+
+
+# What link() says where a file system has no hard links (or none for this file).
+_NO_HARD_LINK = frozenset(getattr(errno, name) for name in
+                          ("EPERM", "ENOTSUP", "EOPNOTSUPP", "EXDEV", "EMLINK", "ENOSYS")
+                          if hasattr(errno, name))
+
+
+def _undo_once(out_dir: Path, made: list[Path], existed: dict[str, bool], kept: dict[str, None],
+               removed: list[Path]) -> list[str]:
+    """One pass of undoing a failed write (see :func:`write_maps`); it can be repeated, each
+    pass doing what the ones before left. Returns 'path: reason' for each thing it could not
+    undo; adds each folder it removed to ``removed``."""
+    left = []
+
+    def attempt(path: Path, action) -> None:
+        try:
+            action()
+        except OSError as error:
+            left.append(f"{path}: {error.strerror or error}")
+
+    for name, was_there in existed.items():  # the files the run started on
+        path = out_dir / name
+        temporary, old = _temporary_name(path), _kept_name(path)
+        attempt(temporary, lambda: temporary.unlink(missing_ok=True))
+        if name in kept:  # put the old file back (a no-op but for the name if not yet replaced)
+            def put_back():
+                if os.path.lexists(old):
+                    os.replace(old, path)
+                    old.unlink(missing_ok=True)  # rename(a, b) of two links to one file keeps a
+            attempt(path, put_back)
+        elif was_there:  # not replaced yet: drop a link or copy that may have been started
+            attempt(old, lambda: old.unlink(missing_ok=True))
+        else:  # a file this run made anew
+            attempt(path, lambda: path.unlink(missing_ok=True))
+    for folder in reversed(made):
+        try:
+            folder.rmdir()
+        except FileNotFoundError:  # never made, or removed by a pass before
+            pass
+        except OSError as error:
+            left.append(f"{folder}: {error.strerror or error}")
+        else:
+            removed.append(folder)
+    return left
+
+
+def _undo(out_dir: Path, made: list[Path], existed: dict[str, bool], kept: dict[str, None],
+          removed: list[Path]) -> list[str]:
+    """Undo a failed write; a Ctrl-C or SIGTERM meanwhile does not cut it short (the pass is
+    repeated). What could not be undone, as 'path: reason'."""
+    while True:
+        try:
+            return _undo_once(out_dir, made, existed, kept, removed)
+        except KeyboardInterrupt:
+            continue
+
+
+def _drop_kept(out_dir: Path, kept: dict[str, None]) -> tuple[list[str], KeyboardInterrupt | None]:
+    """Remove the old files kept while a write was under way, once every new file is in place;
+    a Ctrl-C or SIGTERM meanwhile does not cut it short but is returned, for the caller to
+    raise. What could not be removed, as 'path: reason', and the interrupt (None if none)."""
+    stop = None
+    while True:
+        left = []
+        try:
+            for name in kept:
+                old = _kept_name(out_dir / name)
+                try:
+                    old.unlink(missing_ok=True)
+                except OSError as error:
+                    left.append(f"{old}: {error.strerror or error}")
+            return left, stop
+        except KeyboardInterrupt as again:
+            stop = again
+
+
+def write_maps(maps: list[GeneratedMap], out_dir: str | Path) -> Path:
+    """Write every map to out_dir/<family>_<index:03d>.txt and out_dir/index.csv; return the
+    folder. out_dir and any missing parents are made.
+
+    Each file is written to a temporary '.<name>.tmp-<pid>' beside it and renamed into place,
+    so it is never half-written. Temporaries of these names that earlier runs left behind
+    (a kill -9) are removed first, unless their pid is a running process.
+
+    All or nothing: if anything fails before the last file is renamed into place — an OSError
+    such as a full disk, a Ctrl-C or SIGTERM (KeyboardInterrupt), any other exception — what
+    the call did is undone before the exception propagates: no temporary is left, each file it
+    made anew is removed, each file it overwrote is put back as it was (it is kept under a
+    second name, a hard link, until the last file is in place), and each folder it made is
+    removed. Files that were there before are never removed. The exception then carries
+    ``rolled_back`` (:class:`RolledBack`). A failure after the last rename (while the kept
+    old files are removed) finishes removing them and propagates without ``rolled_back``:
+    every new file is in place. If cleaning up fails itself, :class:`CleanupFailed` (an
+    OSError naming what is left) is raised from the exception instead. A second Ctrl-C or
+    SIGTERM while cleaning up does not cut it short.
+    """
+    out_dir = Path(out_dir)
+    made: list[Path] = []  # the folders to make (all are removed again on failure)
+    existed: dict[str, bool] = {}  # output -> whether it was there, set before it is touched
+    kept: dict[str, None] = {}  # outputs whose old file is kept (set once it is), in order
+    removed: list[Path] = []
+    done = False  # every new file in place: from here on a failure finishes instead of undoing
+    try:
+        made[:] = missing_folders(out_dir)
+        outputs = [(map_file_name(g), g) for g in maps] + [("index.csv", None)]
+        for folder in made:
+            folder.mkdir(exist_ok=True)
+        if not made:
+            _remove_stale_temporaries(out_dir, {name for name, _ in outputs})
+        for name, g in outputs:
+            path = out_dir / name
+            text = index_text(maps) if g is None else map_text(g)
+            existed[name] = os.path.lexists(path)
+            if existed[name]:
+                _keep(path, _kept_name(path))
+                kept[name] = None
+            _write_atomically(path, text)
+        done = True
+        left, stop = _drop_kept(out_dir, kept)
+    except BaseException as error:
+        if done:
+            left, _ = _drop_kept(out_dir, kept)
+            if left:
+                raise CleanupFailed(out_dir, left) from error
+            raise
+        left = _undo(out_dir, made, existed, kept, removed)
+        if left:
+            raise CleanupFailed(out_dir, left) from error
+        error.rolled_back = RolledBack(out_dir, tuple(reversed(removed)))
+        raise
+    if left:
+        raise CleanupFailed(out_dir, left) from stop
+    if stop is not None:  # came too late to stop anything: every new file is in place
+        raise stop
     return out_dir
 
 
@@ -754,20 +994,28 @@ def generate(count: int, root_seed: int, families: list[str] | None = None,
              constraints: Constraints = PAPER_CONSTRAINTS,
              out_dir: str | Path | None = None) -> list[GeneratedMap]:
     """``count`` maps of each family (default: every family of :data:`FAMILIES`), indices 0 to
-    count - 1, in family order; written to ``out_dir`` (:func:`write_maps`) if given.
+    count - 1, in family order; written to ``out_dir`` (:func:`write_maps`: all or nothing) if
+    given, after every map is drawn.
 
-    Every argument and every family's constraints are checked before the first draw.
+    Every argument and every family's constraints are checked before the first draw. With
+    ``out_dir``, an exception before the writing (a bad argument, a Ctrl-C while drawing)
+    carries ``rolled_back`` (nothing was written) as one from :func:`write_maps` does.
     """
-    if not (_is_int(count) and count >= 1):
-        raise MapGenerationError(f"count must be an integer >= 1, got {count!r}")
-    names = list(dict.fromkeys(FAMILIES if families is None else families))
-    if not names:
-        raise MapGenerationError(f"no family given; known: {', '.join(FAMILIES)}")
-    for name in names:
-        raise_if_impossible(constraints, family_named(name))
-    _check_seed_and_index(0, root_seed)
-    maps = [generate_map(name, index, root_seed, constraints)
-            for name in names for index in range(count)]
+    try:
+        if not (_is_int(count) and count >= 1):
+            raise MapGenerationError(f"count must be an integer >= 1, got {count!r}")
+        names = list(dict.fromkeys(FAMILIES if families is None else families))
+        if not names:
+            raise MapGenerationError(f"no family given; known: {', '.join(FAMILIES)}")
+        for name in names:
+            raise_if_impossible(constraints, family_named(name))
+        _check_seed_and_index(0, root_seed)
+        maps = [generate_map(name, index, root_seed, constraints)
+                for name in names for index in range(count)]
+    except BaseException as error:
+        if out_dir is not None:
+            error.rolled_back = RolledBack(Path(out_dir), ())
+        raise
     if out_dir is not None:
         write_maps(maps, out_dir)
     return maps
