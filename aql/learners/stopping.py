@@ -4,7 +4,7 @@ Python runs a signal's handler in the main thread between bytecodes, so during o
 into compiled code a signal waits for the call to end, and a handler that raises while numba
 boxes the result gives ``SystemError: ... returned a result with an exception set``.
 :func:`call_stoppable` therefore runs the compiled loop (which holds no GIL) in a helper thread
-while the main thread waits, where a signal's handler runs at once. When the handler raises
+while the main thread waits, where a signal's handler runs within a tenth of a second. When the handler raises
 (KeyboardInterrupt, or the commands' SIGTERM exception), the loop is told to stop through its
 ``stop`` flag, read between episodes; the main thread waits for it to return (a few
 milliseconds), discards the unfinished run, and raises the same exception.
@@ -66,34 +66,57 @@ def call_stoppable(kernel, *args):
     stop = np.zeros(1, dtype=np.int8)
     if not signals_can_raise():
         return kernel(*args, stop)
-    outcome = {}
-
-    def target():
-        try:
-            outcome["value"] = kernel(*args, stop)
-        except BaseException as error:  # noqa: BLE001 - handed to the main thread
-            outcome["error"] = error
-
-    helper = threading.Thread(target=target, name="aql-compiled-run", daemon=True)
-    helper.start()
+    future = _helper().submit(kernel, *args, stop)
     try:
-        helper.join()
+        return _wait(future)
     except BaseException:
         stop[0] = 1
-        _join_quietly(helper)
+        _wait_quietly(future)
         raise
-    if "error" in outcome:
-        raise outcome["error"]
-    return outcome["value"]
 
 
-def _join_quietly(helper: threading.Thread) -> None:
-    """Wait for the stopped kernel to return; a second signal meanwhile is the same stop (its
-    exception is not raised twice), and the thread is a daemon if it ever does not return."""
-    while helper.is_alive():
+_HELPER = {}  # process id -> the one helper thread's executor of that process, made on first use
+
+
+def _helper():
+    """The helper thread's executor (one thread, for the life of the process: handing a run to
+    it costs about 40 us, starting a thread per run several times that). Its thread blocks
+    SIGINT and SIGTERM, so that the kernel delivers them to the main thread, which runs their
+    handlers. A process forked from one that had it makes its own (a fork copies no thread)."""
+    import os
+
+    pid = os.getpid()
+    if pid not in _HELPER:
+        from concurrent.futures import ThreadPoolExecutor
+
+        def block_signals():
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+
+        _HELPER.clear()  # a parent's, whose thread is not in this process
+        _HELPER[pid] = ThreadPoolExecutor(1, thread_name_prefix="aql-compiled-run",
+                                          initializer=block_signals)
+    return _HELPER[pid]
+
+
+def _wait(future, poll: float = 0.1):
+    """The future's result; the main thread wakes every ``poll`` seconds meanwhile, so that a
+    signal's handler runs within that time whichever thread the signal reached."""
+    from concurrent.futures import TimeoutError as Pending
+
+    while True:
         try:
-            helper.join()
-        except BaseException:  # noqa: BLE001 - already stopping
+            return future.result(timeout=poll)
+        except Pending:
+            continue
+
+
+def _wait_quietly(future) -> None:
+    """Wait for the stopped kernel to return; a second signal meanwhile is the same stop (its
+    exception is not raised twice)."""
+    while not future.done():
+        try:
+            future.exception(timeout=0.1)
+        except BaseException:  # noqa: BLE001 - already stopping; a timeout: wait on
             pass
 
 
