@@ -262,12 +262,14 @@ def main(args) -> int:
     made = False
     try:
         try:
-            made = own_store(store)
+            with deferred_signals():  # the folder and its mark together, or neither
+                made = own_store(store)
             sweep = run_sweep(spec, store, args.workers, args.scheduler, progress=bar,
                               stored=table.stored)
         except BaseException as error:
             if made:
-                remove_if_no_work(store)
+                with deferred_signals():
+                    remove_if_no_work(store)
             if isinstance(error, StoreError):
                 raise UsageError(str(error)) from None
             raise

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+from ..learners.stopping import deferred_signals, record_signal
 from .spec import Spec, Task, code_fingerprint
 from .store import (
     BadPartition,
@@ -443,11 +444,12 @@ def run_sweep(spec: Spec, out: str | Path | None = None, jobs: int | None = None
         return _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, tasks,
                              fingerprint, stored)
     except BaseException:
-        if holder is None and not has_partitions(root):  # remove what this sweep made
-            if made is not None:
-                shutil.rmtree(made, ignore_errors=True)  # the store and the folders made for it
-            for path in new_files:
-                path.unlink(missing_ok=True)
+        with deferred_signals():  # a second signal does not cut the clean-up short
+            if holder is None and not has_partitions(root):  # remove what this sweep made
+                if made is not None:
+                    shutil.rmtree(made, ignore_errors=True)  # the store and the folders made for it
+                for path in new_files:
+                    path.unlink(missing_ok=True)
         raise
 
 
@@ -548,8 +550,6 @@ def _is_done(parts, key, task) -> bool:
 
 
 def _raise_terminated(signum, frame):
-    from ..learners.stopping import record_signal
-
     raise record_signal(Terminated())
 
 
