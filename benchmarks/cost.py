@@ -284,9 +284,10 @@ def record_trajectory(algorithm: str, seed: int, config: Config, world):
     check_replayable(config, world)
     settings = config.settings(accelerated=algorithm == "aql")
     none = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
-    steps = run_protocol(world, settings, *generators(seed), *none, 0, -1, 0)[0]
+    go = np.zeros(1, dtype=np.int8)  # the loop's stop flag, never set here
+    steps = run_protocol(world, settings, *generators(seed), *none, 0, -1, 0, go)[0]
     out = run_protocol(world, settings, *generators(seed), *none, 1, config.episodes,
-                       int(steps.sum()))
+                       int(steps.sum()), go)
     assert np.array_equal(out[0], steps) and not out[-1], "recording changed the run"
     return out[25].astype(np.int64), steps.astype(np.int64)  # rec_action, train_steps
 

@@ -167,10 +167,18 @@ def _worker_start(parent: int) -> None:
 
 
 def _kill(pool) -> None:
-    for process in list(getattr(pool, "_processes", {}).values()):
+    """Kill the pool's workers and wait (a second at most each) until they are gone, so that
+    none writes a partition's temporary file after the caller removes what they left."""
+    processes = list(getattr(pool, "_processes", {}).values())
+    for process in processes:
         try:
             process.kill()
         except (OSError, AttributeError):
+            pass
+    for process in processes:
+        try:
+            process.join(timeout=1)
+        except (OSError, AttributeError, AssertionError):
             pass
     pool.shutdown(wait=False, cancel_futures=True)
 
@@ -493,6 +501,8 @@ def _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, t
 
                 run_dask(missing, parts, scheduler, jobs, report, fingerprint, stored=stored)
         except KeyboardInterrupt as stop:
+            with deferred_signals():
+                remove_temporaries(parts)  # what the killed workers were writing
             finished = sum(1 for key, task in missing if _is_done(parts, key, task))
             name = "SIGTERM" if isinstance(stop, Terminated) else "SIGINT"
             raise Interrupted(len(tasks) - len(missing) + finished, len(tasks), root, name) from None
