@@ -14,11 +14,12 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from . import paper
+
 
 ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}  # Table I, Table II
 DEFAULT_ROOT_SEED = 2008
-# The pairs of Fig. 5, in the paper's numbering: (a) near the goals, (b) arbitrary.
-PAPER_TRACKED_PAIRS = ((394, 1), (394, 2), (191, 4), (67, 1))
+PAPER_TRACKED_PAIRS = paper.TRACKED_PAIRS  # Fig. 5's pairs, paper numbering
 # METHOD.md #12: "reached the goal after episode N" (aql.analysis.convergence.convergence_episode)
 CONVERGENCE_RULES = ("stable", "first_goal")
 
@@ -47,16 +48,16 @@ class Config:
     """The paper's protocol and our readings of what it leaves open."""
 
     # --- the paper's hyperparameters (Section IV) ---
-    episodes: int = _param(500, "training episodes, a greedy run after each")
-    alpha: float = _param(0.9, "learning rate alpha of eq. (1)")
-    gamma: float = _param(0.9, "discount rate gamma of eq. (1)")
-    tau_max: float = _param(200.0, "tau_max of eq. (6), for both algorithms", 18)
-    tau_min: float = _param(1.0, "the floor of tau in eq. (6), for both algorithms", 18)
-    c: int = _param(3, "the constant c of eq. (4)", algorithms=ACCELERATED_ONLY)
-    p_min: float = _param(0.1, "pmin of eq. (5), in (0, 1)", algorithms=ACCELERATED_ONLY)
-    p_max: float = _param(0.9, "pmax of eq. (5), in (0, 1), above pmin",
+    episodes: int = _param(paper.EPISODES, "training episodes, a greedy run after each")
+    alpha: float = _param(paper.ALPHA, "learning rate alpha of eq. (1)")
+    gamma: float = _param(paper.GAMMA, "discount rate gamma of eq. (1)")
+    tau_max: float = _param(paper.TAU_MAX, "tau_max of eq. (6), for both algorithms", 18)
+    tau_min: float = _param(paper.TAU_MIN, "the floor of tau in eq. (6), for both algorithms", 18)
+    c: int = _param(paper.C, "the constant c of eq. (4)", algorithms=ACCELERATED_ONLY)
+    p_min: float = _param(paper.P_MIN, "pmin of eq. (5), in (0, 1)", algorithms=ACCELERATED_ONLY)
+    p_max: float = _param(paper.P_MAX, "pmax of eq. (5), in (0, 1), above pmin",
                           algorithms=ACCELERATED_ONLY)
-    greedy_cap: int = _param(1000, "a greedy run is stopped and recorded at this many actions", 11)
+    greedy_cap: int = _param(paper.GREEDY_CAP, "a greedy run is stopped and recorded at this many actions", 11)
 
     # --- open questions (METHOD.md), defaults as stated there ---
     fail_ends_episode: bool = _param(

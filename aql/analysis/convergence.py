@@ -12,15 +12,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import paper
 from ..config import CONVERGENCE_RULES, ConfigError
 
 if TYPE_CHECKING:  # the rules need numpy alone; pandas loads for the tables
     import pandas as pd
 
-PAPER = {
-    "ql": {"convergence_episode": 287, "final_greedy_steps": 35, "total_reward": 975.7},
-    "aql": {"convergence_episode": 81, "final_greedy_steps": 33, "total_reward": 971.3},
-}
+PAPER = paper.RESULTS  # each algorithm's one run in the paper (aql.paper)
 
 
 def converged_path_q_sum(n_actions: int, gamma: float = 0.9, goal_reward: float = 100.0) -> float:
@@ -113,7 +111,8 @@ def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> p
     return pd.DataFrame(rows)
 
 
-def headline(seeds: pd.DataFrame, optimum: int = 33, episodes: int = 500) -> pd.DataFrame:
+def headline(seeds: pd.DataFrame, optimum: int = paper.OPTIMAL_PATH,
+             episodes: int = paper.EPISODES) -> pd.DataFrame:
     """Per algorithm: the distribution over seeds of the paper's single-run numbers.
 
     The convergence quantiles are over every seed, a seed that never converges counting as
@@ -167,7 +166,8 @@ def final_length_counts(seeds: pd.DataFrame, algorithm: str, cap: int = 1000, to
     return ", ".join(f"{label}: {n}" for label, n in counts.items())
 
 
-def format_headline(seeds: pd.DataFrame, cap: int = 1000, optimum: int = 33) -> str:
+def format_headline(seeds: pd.DataFrame, cap: int = paper.GREEDY_CAP,
+                    optimum: int = paper.OPTIMAL_PATH) -> str:
     """The headline table as text: ours (median [IQR]) beside the paper's single run."""
     from ..config import ALGORITHMS
 

@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .. import paper
 from ..config import PAPER_TRACKED_PAIRS
 
 
@@ -82,12 +83,12 @@ class Observations:
     early_stage: int = 20  # E: the "early stage" is training episodes 1..E
     reward: str = "unused"
     reward_tolerance: float = 2.5  # the paper's 971.3 lies 2.2 above the 33-action ceiling 969.1
-    ql_convergence: float = 287.0  # "reached the goal state after 287th episode"
-    ql_final: int = 35  # "with 35 actions"
-    ql_reward: float = 975.7
-    aql_convergence: float = 81.0  # "after 81st episode"
-    aql_final: int = 33  # "with 33 actions"
-    aql_reward: float = 971.3
+    ql_convergence: float = float(paper.QL_CONVERGENCE_EPISODE)
+    ql_final: int = paper.QL_FINAL_STEPS
+    ql_reward: float = paper.QL_TOTAL_REWARD
+    aql_convergence: float = float(paper.AQL_CONVERGENCE_EPISODE)
+    aql_final: int = paper.AQL_FINAL_STEPS
+    aql_reward: float = paper.AQL_TOTAL_REWARD
 
     def __post_init__(self):
         if self.convergence_rule not in RULES:

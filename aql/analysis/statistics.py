@@ -16,9 +16,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .. import paper
 from .summaries import convergence_or_never
 
-PAPER_MARGIN = 287 - 81  # episodes by which the paper's accelerated run converged first
+PAPER_MARGIN = paper.MARGIN  # episodes by which the paper's accelerated run converged first
 
 
 def median_interval(values, confidence: float = 0.95, resamples: int = 2000, seed: int = 0):

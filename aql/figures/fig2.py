@@ -19,13 +19,14 @@ from matplotlib.colors import LogNorm
 from matplotlib.ticker import NullFormatter
 from matplotlib.patches import FancyBboxPatch
 
+from .. import paper
 from ..learners.equations import trace_length
 from ..world.grid import GridMap, wall_cells
 from ..world.transitions import build_world
 from . import CELL_COLORS
 
 # The paper's Fig. 2: episodes n-3 .. n+1 end fail, goal, fail, fail, goal.
-PAPER_PATTERN = ("fail", "goal", "fail", "fail", "goal")
+PAPER_PATTERN = paper.FIG2_PATTERN
 OFFSETS = (-3, -2, -1, 0, 1)
 ACTION_GLYPHS = {1: "\u2192", 2: "\u2190", 3: "\u2193", 4: "\u2191"}  # East, West, South, North
 PF_CMAP = "YlOrRd"

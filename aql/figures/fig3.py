@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from ..analysis.convergence import PAPER
+from .. import paper
 from ..config import PAPER_TRACKED_PAIRS
 from ..world import features
 from ..world.grid import (FAIL, FREE, GOAL, START, GridMap, reachable_states, row_label, shortest_path,
@@ -22,9 +22,9 @@ from ..world.grid import (FAIL, FREE, GOAL, START, GridMap, reachable_states, ro
 from ..paths import ROOT
 from . import draw_grid
 
-PAPER_SIZE = (20, 20)
-PAPER_GOALS = 4
-PAPER_SHORTEST = PAPER["aql"]["final_greedy_steps"]  # the accelerated algorithm's final path (Fig. 6)
+PAPER_SIZE = (paper.GRID_HEIGHT, paper.GRID_WIDTH)
+PAPER_GOALS = paper.N_GOALS
+PAPER_SHORTEST = paper.OPTIMAL_PATH  # the accelerated algorithm's final path (Fig. 6)
 
 
 def map_identity(map_path: str | Path, grid: GridMap) -> dict:

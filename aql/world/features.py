@@ -26,6 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import paper
 from ..config import PAPER_TRACKED_PAIRS
 from .grid import (
     ACTION_MOVES,
@@ -39,8 +40,7 @@ from .grid import (
 
 # A wall is a 4-connected group of fail cells with at least this many cells.
 WALL_MIN_CELLS = 4
-# The paper: Q-learning's final greedy path had 35 actions.
-PAPER_QL_PATH_LENGTH = 35
+PAPER_QL_PATH_LENGTH = paper.QL_FINAL_STEPS  # Q-learning's final greedy path in the paper
 
 
 def neighbours(grid: GridMap, state: int) -> list[int]:

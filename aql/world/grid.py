@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import paper
 from ..paths import PAPER_MAP, UnreadableFile, read_text_file
 
 MAP_FILE_LIMIT = 64 * 2**20  # bytes: a 5,000 x 5,000 map is 25 MB
@@ -43,8 +44,8 @@ ACTION_MOVES = ((0, 1), (0, -1), (-1, 0), (1, 0))
 FREE, START, GOAL, FAIL = ".", "S", "G", "F"
 CELL_KINDS = FREE + START + GOAL + FAIL
 
-REWARD_GOAL = 100.0
-REWARD_FAIL = -100.0
+REWARD_GOAL = paper.REWARD_GOAL
+REWARD_FAIL = paper.REWARD_FAIL
 
 
 class MapError(ValueError):

@@ -67,6 +67,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import paper
 from .features import distance_into_goal, map_features, shortest_path_length
 from .grid import FAIL, FREE, GOAL, START, GridMap, paper_state, row_label
 
@@ -88,14 +89,14 @@ class Constraints:
     """Rows of the grid."""
     width: int
     """Columns of the grid."""
-    n_goals: int = 4
+    n_goals: int = paper.N_GOALS
     """Exactly this many goal cells ("one of four goal states")."""
-    path_length: int | None = 33
+    path_length: int | None = paper.OPTIMAL_PATH
     """The shortest fail-free path from S into a goal has exactly this many actions;
     None: only that some goal is reachable."""
-    free_states: tuple[int, ...] = (394, 191, 67)
+    free_states: tuple[int, ...] = tuple(dict.fromkeys(state for state, _ in paper.TRACKED_PAIRS))
     """States that must be free cells '.' (the paper tracks pairs out of them)."""
-    goal_next_to: int | None = 394
+    goal_next_to: int | None = paper.STATE_NEAR_GOALS
     """A free state with a goal next to it ("states located near goal states"); None: no such
     state."""
     min_fail_cells: int = 1
@@ -108,7 +109,7 @@ class Constraints:
         return " ".join(f"{f.name}={_text_value(getattr(self, f.name))}" for f in fields(self))
 
 
-PAPER_CONSTRAINTS = Constraints(height=20, width=20)
+PAPER_CONSTRAINTS = Constraints(height=paper.GRID_HEIGHT, width=paper.GRID_WIDTH)
 
 # The hard checks of check_map, in order.
 CHECK_NAMES = ("size", "one_start", "goal_count", "min_fail_cells", "path_length", "free_states",
