@@ -160,8 +160,21 @@ def studies() -> str:
                  else f"{name} (worlds read from the data: `python -m aql.analysis.{name} study`)")
         rows.append(f"| {label} | "
                     f"{meta['parameters']['runs']:,} | data/sweeps/{table.name} ({size:.1f} MB) | "
-                    f"`make study-{'inference' if name.startswith('inference_') else name.replace('_', '-')}` |")
+                    f"`make {study_target(table.name)}` |")
     return "\n".join(rows)
+
+
+def study_target(table_name: str) -> str:
+    """The Makefile's target whose recipe writes ``data/sweeps/<table_name>`` (a study's table),
+    read from the Makefile itself, so that the README names a target that exists."""
+    target = None
+    for line in (ROOT / "Makefile").read_text(encoding="utf-8").splitlines():
+        match = re.match(r"([a-z][a-z0-9-]*):", line)
+        if match:
+            target = match[1]
+        elif line.startswith("\t") and target and f"data/sweeps/{table_name}" in line.split():
+            return target
+    raise ReadmeError(f"no Makefile target writes data/sweeps/{table_name}")
 
 
 def speed() -> str:
