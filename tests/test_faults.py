@@ -85,7 +85,10 @@ def test_a_signal_at_any_moment_ends_cleanly_and_a_rerun_gives_the_same_table(
     out = tmp_path / "r.csv"
     argv = aql_command(*run_args(out, *extra))
     code, err, seconds = signalled(argv, sig, delay, tmp_path)
-    if seconds is not None:  # the signal came while it ran
+    if code == -sig:  # the signal came as the interpreter exited, the work done: the signal's
+        # own action ends it (Python's handlers are gone by then), and nothing is lost
+        assert err.strip() == "" and out.read_bytes() == reference, err
+    elif seconds is not None:  # the signal came while it ran
         lines = err.strip().splitlines()
         assert code == (130 if sig == signal.SIGINT else 143), err
         assert len(lines) == 1 and lines[0].startswith("aql: "), err
