@@ -15,9 +15,9 @@ from .world.registration import register_when_gymnasium_loads
 
 _EXPORTS = {
     "Config": "aql.config", "ConfigError": "aql.config",
-    "ALGORITHMS": "aql.runs.experiment", "PAPER_TRACKED_PAIRS": "aql.runs.experiment",
-    "RunRecord": "aql.runs.experiment", "generators": "aql.runs.experiment",
-    "run": "aql.runs.experiment", "run_seeds": "aql.runs.experiment",
+    "ALGORITHMS": "aql.config", "PAPER_TRACKED_PAIRS": "aql.config",
+    "RunRecord": "aql.learners.record", "generators": "aql.learners.record",
+    "run": "aql.api", "run_seeds": "aql.api",
     "GridMap": "aql.world.grid", "MapError": "aql.world.grid", "load_map": "aql.world.grid",
     "parse_map": "aql.world.grid",
     "World": "aql.world.transitions", "build_world": "aql.world.transitions",

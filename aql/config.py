@@ -20,7 +20,7 @@ from . import paper
 ALGORITHMS = {"ql": "Q-learning", "aql": "accelerated Q-learning"}  # Table I, Table II
 DEFAULT_ROOT_SEED = 2008
 PAPER_TRACKED_PAIRS = paper.TRACKED_PAIRS  # Fig. 5's pairs, paper numbering
-# METHOD.md #12: "reached the goal after episode N" (aql.analysis.convergence.convergence_episode)
+# METHOD.md #12: "reached the goal after episode N" (aql.learners.convergence.convergence_episode)
 CONVERGENCE_RULES = ("stable", "first_goal")
 
 

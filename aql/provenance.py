@@ -1,18 +1,27 @@
-"""What produced a data file: parameters, package versions, git commit; written beside it as JSON."""
+"""What produced a data file: its parameters, the package versions and a fingerprint of the code,
+written beside it as JSON.
+
+The fingerprint is of what the code does, not of how it is written down: a module counts by its
+syntax tree without docstrings (comments never reach the tree), so an edit of prose alone leaves
+every sidecar and every stored run as it was, while any change to what a line computes moves it.
+"""
 
 from __future__ import annotations
 
+import ast
+import hashlib
 import json
 import os
 import platform
-import subprocess
+from functools import lru_cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from .extras import DISTRIBUTION  # aql's name on PyPI, "aql" being taken
-from .paths import CHECKOUT
+from .paths import PACKAGE_DIR
 
 PACKAGES = ("aql", "numpy", "numba", "pandas", "matplotlib", "papermill")
+DOCSTRING_OWNERS = (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)
 
 
 def package_versions() -> dict[str, str]:
@@ -26,31 +35,46 @@ def package_versions() -> dict[str, str]:
     return found
 
 
-CODE_PATHS = ("aql", "environment.txt", "pyproject.toml")
+def code_of(text: str) -> str:
+    """A module's code without its prose: the syntax tree, every docstring dropped, dumped
+    without line numbers (so comments, blank lines and docstrings do not count)."""
+    tree = ast.parse(text)
+    for node in ast.walk(tree):
+        if isinstance(node, DOCSTRING_OWNERS) and node.body and _is_docstring(node.body[0]):
+            node.body = node.body[1:] or [ast.Pass()]
+    return ast.dump(tree)
 
 
-def code_commit() -> str:
-    """The last commit that changed the code computing the numbers (aql/, the pins).
+def _is_docstring(statement) -> bool:
+    return (isinstance(statement, ast.Expr) and isinstance(statement.value, ast.Constant)
+            and isinstance(statement.value.value, str))
 
-    Not HEAD: a commit that only adds regenerated outputs does not change
-    it, so regenerating on a clean checkout writes the same sidecar.
-    '+dirty' if that code has uncommitted changes; 'unknown' outside git or for an installed
-    copy (whose working directory may be another project's repository).
-    """
-    if CHECKOUT is None:
-        return "unknown"
-    try:
-        commit = subprocess.run(
-            ["git", "log", "-1", "--format=%H", "--", *CODE_PATHS], cwd=CHECKOUT,
-            capture_output=True, text=True, check=True,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no", "--", *CODE_PATHS],
-            cwd=CHECKOUT, capture_output=True, text=True, check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return (commit or "unknown") + ("+dirty" if dirty else "")
+
+def source_fingerprint(names) -> str:
+    """The sha256 of the named files of the package (paths relative to it, ``learners/protocol.py``):
+    each one's path and, for a module, :func:`code_of` its text; any other file's bytes."""
+    digest = hashlib.sha256()
+    for name in names:
+        path = PACKAGE_DIR / name
+        data = code_of(path.read_text(encoding="utf-8")).encode() if path.suffix == ".py" \
+            else path.read_bytes()
+        for part in (name.encode(), data):
+            digest.update(len(part).to_bytes(8, "little") + part)
+    return digest.hexdigest()
+
+
+def package_files() -> list[str]:
+    """Every module and map of the package, sorted (the notebooks are their own files)."""
+    files = [p for p in PACKAGE_DIR.rglob("*") if p.is_file() and "__pycache__" not in p.parts
+             and "_notebooks" not in p.parts and (p.suffix == ".py" or "maps" in p.parts)]
+    return sorted(p.relative_to(PACKAGE_DIR).as_posix() for p in files)
+
+
+@lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """:func:`source_fingerprint` of :func:`package_files`, as this process first read them: the
+    code a data file was computed by."""
+    return source_fingerprint(package_files())
 
 
 class SidecarConflict(ValueError):
@@ -85,15 +109,15 @@ def check_sidecar_free(data_path: str | Path) -> Path:
 
 
 def write_sidecar(data_path: str | Path, parameters: dict) -> Path:
-    """Write ``<data_path minus suffix>.json`` with the parameters, versions and commit; never
-    over a file that is not this data file's sidecar (:func:`check_sidecar_free`)."""
+    """Write ``<data_path minus suffix>.json`` with the parameters, versions and code fingerprint;
+    never over a file that is not this data file's sidecar (:func:`check_sidecar_free`)."""
     data_path = Path(data_path)
     sidecar = check_sidecar_free(data_path)
     record = {
         "data": data_path.name,
         "parameters": parameters,
         "versions": package_versions(),
-        "code_commit": code_commit(),
+        "code_fingerprint": code_fingerprint(),
     }
     temporary = sidecar.with_name(f".{sidecar.name}.tmp-{os.getpid()}")  # store.temporary_name's
     try:  # whole or absent, and no temporary file left behind (a full disk, say)

@@ -5,7 +5,7 @@
 The C loop is the stand-in for the speed limit of aql's compiled loop and an
 independent implementation of it: each run is seeded with the exact PCG64
 state of aql's training generator for that seed
-(``aql.runs.experiment.generators(seed, root_seed)[0]``), so its records are
+(``aql.learners.record.generators(seed, root_seed)[0]``), so its records are
 aql's, bit for bit (tests/test_c_reference.py). It implements METHOD.md's
 default readings only; :func:`check_config` refuses any other.
 
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from aql.config import DEFAULT_ROOT_SEED, Config
-from aql.runs.experiment import generators
+from aql.learners.record import generators
 from aql.world.grid import GridMap, load_map
 
 HERE = Path(__file__).resolve().parent

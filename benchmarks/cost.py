@@ -102,7 +102,7 @@ from aql.learners.protocol import (  # noqa: E402
     sample_action,
     total_values,
 )
-from aql.runs.experiment import generators  # noqa: E402
+from aql.learners.record import generators  # noqa: E402
 from aql.world.transitions import INTO_FAIL, INTO_GOAL, build_world  # noqa: E402
 
 # the contenders, as written to data/cost.csv (aql.analysis.step_cost reads the same names)

@@ -68,7 +68,7 @@ import aql  # noqa: E402
 import numba  # noqa: E402
 from aql.config import PAPER_TRACKED_PAIRS, Config  # noqa: E402
 from aql.learners.protocol import run_protocol  # noqa: E402
-from aql.runs.experiment import generators  # noqa: E402
+from aql.learners.record import generators  # noqa: E402
 from aql.world.grid import action_index, parse_map, state_index  # noqa: E402
 from aql.world.transitions import build_world  # noqa: E402
 import c_reference  # noqa: E402
@@ -272,7 +272,7 @@ from aql.cli import load_compiled_loop, run as command
 from aql.config import Config
 from aql.provenance import write_sidecar
 from aql.runs import engine
-from aql.runs.records import EPISODE_ARRAYS
+from aql.learners.record import EPISODE_ARRAYS
 from aql.runs.spec import make_spec
 from aql.world.grid import load_map
 lap("import the run path (numpy, numba, pyarrow, the compiled modules)")

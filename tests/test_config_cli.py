@@ -14,7 +14,8 @@ import pytest
 
 import aql
 from aql import Config, ConfigError
-from aql.analysis.convergence import convergence_episode, converged_path_q_sum, per_seed
+from aql.analysis.convergence import converged_path_q_sum, per_seed
+from aql.learners.convergence import convergence_episode
 from aql.cli import main
 from aql.paths import PAPER_MAP, ROOT
 

@@ -20,7 +20,7 @@ from aql.analysis import step_cost
 from aql.analysis.step_cost import (BLAME_FULL, BOOKKEEPING, BOOKKEEPING_GREEDY, COLUMNS, REPEATED_BLAME,
                                     NO_BLAME, PLAIN, PLAIN_GREEDY)
 from aql.learners.protocol import GRID_ACTIONS
-from aql.runs.experiment import generators
+from aql.learners.record import generators
 from aql.world.transitions import build_world
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))

@@ -85,9 +85,10 @@ def test_a_signal_at_any_moment_ends_cleanly_and_a_rerun_gives_the_same_table(
     out = tmp_path / "r.csv"
     argv = aql_command(*run_args(out, *extra))
     code, err, seconds = signalled(argv, sig, delay, tmp_path)
-    if code == -sig:  # the signal came as the interpreter exited, the work done: the signal's
-        # own action ends it (Python's handlers are gone by then), and nothing is lost
-        assert err.strip() == "" and out.read_bytes() == reference, err
+    if code == 0 and seconds is not None:  # the signal came once the command had finished
+        assert err.strip().splitlines() == [f"aql: {signal.Signals(sig).name} came after the "
+                                            "command had finished; its output is complete"], err
+        assert out.read_bytes() == reference
     elif seconds is not None:  # the signal came while it ran
         lines = err.strip().splitlines()
         assert code == (130 if sig == signal.SIGINT else 143), err
@@ -190,7 +191,6 @@ def test_as_stored_is_a_pure_read_and_needs_no_git(tmp_path, capsys, monkeypatch
     before = tree(store)
     assert main(["sweep", str(spec), "--out", str(store), "--as-stored", "--quiet"]) == 0
     assert tree(store) == before  # not even DIR/runs.parquet
-    monkeypatch.setattr(aql.provenance, "CHECKOUT", None)  # as outside git: code_commit unknown
     monkeypatch.setattr(subprocess, "run", lambda *a, **k: pytest.fail("git was called"))
     table = tmp_path / "t.parquet"
     assert main(["sweep", str(spec), "--out", str(store), "--as-stored", "--quiet",
@@ -199,7 +199,8 @@ def test_as_stored_is_a_pure_read_and_needs_no_git(tmp_path, capsys, monkeypatch
     sidecar = json.loads(table.with_suffix(".json").read_text())
     manifest = json.loads((store / "manifest.json").read_text())
     assert sidecar["parameters"]["result_code_fingerprint"] == manifest["code"]
-    assert sidecar["parameters"]["computed_by_commit"] == manifest["code_commit"]
+    assert sidecar["parameters"]["computed_by_code"] == manifest["code_fingerprint"]
+    assert sidecar["code_fingerprint"] == aql.provenance.code_fingerprint()
     assert sidecar["parameters"]["root_seed"] == 99
 
 
@@ -318,3 +319,24 @@ def test_a_map_too_large_is_refused_before_it_is_read(tmp_path, capsys, monkeypa
     big.write_text(("." * 1023 + "\n") * 1100)
     one_line_error(capsys, main(["run", "--algorithm", "ql", "--seeds", "0", "--map", str(big),
                                  "--out", str(tmp_path / "z.csv"), "--quiet"]), "larger than 1 MiB")
+
+
+def test_a_signal_once_the_command_has_finished_stops_nothing_and_is_named(tmp_path):
+    """A Ctrl-C that comes as a finished command exits: exit 0 and one line, not a -2 death.
+    (Sent to the process: another thread may take it, as OpenBLAS's would.)"""
+    script = ("import os, signal, sys, aql.cli as cli\n"
+              "finished = cli._finished\n"
+              "def finished_then_signalled(code, finishing):\n"
+              "    code = finished(code, finishing)\n"
+              "    os.kill(os.getpid(), signal.SIGINT)\n"
+              "    return code\n"
+              "cli._finished = finished_then_signalled\n"
+              "sys.argv[1:] = ['run', '--algorithm', 'ql', '--seeds', '0', '--episodes', '2',\n"
+              "                '--out', 'x.csv', '--quiet']\n"
+              "sys.exit(cli.main())\n")
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines() == ["aql: SIGINT came after the command had finished; its "
+                                        "output is complete"]
+    assert (tmp_path / "x.csv").exists() and (tmp_path / "x.json").exists()

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from aql.figures.fig5 import pair_summaries
-from aql.runs.experiment import pair_column
+from aql.learners.record import pair_column
 
 PAIR = (394, 1)
 

@@ -16,6 +16,7 @@ from aql.analysis.claims import CLAIMS, NOTEBOOKS
 from aql.analysis.ledger import (AGREES, DEPENDS, DIFFERS, UNTESTABLE, VERDICTS, MissingDataError,
                                  MissingFactError, Sources)
 from aql.paths import DATA_DIR, SWEEPS_DIR
+from aql.figures import ALGORITHM_STYLE
 
 READINGS = {name: options for name, options in Sources().spec_readings("readings_reconstruction").items()}
 ENSEMBLE = list(Sources().spec_readings("map_ensemble"))
@@ -145,6 +146,7 @@ def measured(tmp_path_factory) -> Path:
     ledger.table_run_facts(kept, worlds, config.tau_min, f)
     grid = aql.load_map()
     ledger.setup_facts(config, grid, build_world(grid), kept[(ledger.RECONSTRUCTION, "ql")][0], f)
+    ledger.style_facts(ALGORITHM_STYLE, f)
     ledger.start_facts(tables["start"], tables["main"], f)
     ledger.theorem_facts(ledger.study_sources(), config, f, episodes=300, seeds=1)
     ledger.gamma_facts(build_world(grid), facts=f)

@@ -16,6 +16,7 @@ import pytest
 from aql.notebook import reproduce
 from aql.notebook import ParameterError, check_parameters, output_dirs, savefig, write_data
 from aql.paths import NOTEBOOKS_DIR, ROOT
+from aql.provenance import code_fingerprint
 
 
 def namespace(**values):
@@ -116,7 +117,7 @@ def test_write_data_writes_csv_and_sidecar(tmp_path):
     assert sidecar["parameters"] == {"n_seeds": 3}
     assert sidecar["data"] == "check.csv"
     assert {"numpy", "numba", "pandas", "matplotlib", "python"} <= set(sidecar["versions"])
-    assert sidecar["code_commit"]
+    assert sidecar["code_fingerprint"] == code_fingerprint()
 
 
 def test_output_dirs_default_to_the_repository():

@@ -16,8 +16,8 @@ import pytest
 
 from aql.runs import arrow
 from aql.runs.engine import compute_task, explode_episodes, run_sweep
-from aql.runs.records import EPISODE_ARRAYS
-from aql.runs.spec import code_fingerprint, make_spec
+from aql.learners.record import EPISODE_ARRAYS
+from aql.runs.spec import make_spec, result_code_fingerprint
 from aql.runs.store import read_partition
 from aql.world.grid import parse_map
 
@@ -102,7 +102,7 @@ def test_a_task_partition_is_what_pa_array_made_of_it(tmp_path):
     ours = read_partition(sweep.parts, key, task.seeds)
     with pytest.MonkeyPatch.context() as patch:  # the same task through pa.array
         patch.setattr(arrow, "array", pa.array)
-        compute_task(task, key, str(tmp_path / "theirs"), code_fingerprint())
+        compute_task(task, key, str(tmp_path / "theirs"), result_code_fingerprint())
     theirs = read_partition(tmp_path / "theirs", key, task.seeds)
     assert ours.schema == theirs.schema
     assert parquet_bytes(ours) == parquet_bytes(theirs)

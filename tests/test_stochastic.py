@@ -9,7 +9,7 @@ import pytest
 
 import aql
 from aql import Config, build_world, run
-from aql.analysis.convergence import success_convergence_episode
+from aql.learners.convergence import success_convergence_episode
 from aql.world.grid import EAST, NORTH, SOUTH, WEST
 from aql.world.transitions import INTO_FAIL, INTO_GOAL, step
 

@@ -94,15 +94,15 @@ def test_nan_to_null_leaves_numbers_and_other_columns_alone():
 # --- the codebook, data/README.md -------------------------------------------------------------
 
 def test_the_codebook_is_rendered_from_the_code():
-    from aql.runs import codebook
+    from aql.report import codebook
 
     assert codebook.CODEBOOK.read_text(encoding="utf-8") == codebook.render(), \
-        "data/README.md is out of date: run python -m aql.runs.codebook"
+        "data/README.md is out of date: run python -m aql.report.codebook"
 
 
 @pytest.mark.parametrize("path", TABLES, ids=lambda p: p.name)
 def test_every_column_of_a_committed_table_is_in_the_codebook(path):
-    from aql.runs import codebook
+    from aql.report import codebook
 
     names = codebook.documented(path.name)
     text = codebook.CODEBOOK.read_text(encoding="utf-8")
@@ -113,7 +113,7 @@ def test_every_column_of_a_committed_table_is_in_the_codebook(path):
 
 
 def test_the_codebook_matches_pair_columns_and_nothing_else():
-    from aql.runs.codebook import matches
+    from aql.report.codebook import matches
 
     assert matches("updates_394_1", ["updates_<s>_<a>"])
     assert matches("q_67_1_sd", ["q_<s>_<a>_sd"])

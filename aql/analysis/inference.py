@@ -43,7 +43,8 @@ import numpy as np
 import pandas as pd
 
 from .. import paper
-from ..config import PAPER_TRACKED_PAIRS
+from ..config import PAPER_TRACKED_PAIRS, Config
+from .verdicts import Facts, Verdict, describe_reading
 
 
 class InferenceError(ValueError):
@@ -146,9 +147,7 @@ DEFAULT_SET = "the text"
 QL_KEYS = ("map", "fail_ends_episode", "max_steps_is_failure")  # all a Q-learning run depends on here
 AQL_FACTORS = ("q_normal_on_fail", "greedy_values", "q_fail_tau", "reblame", "p_fail_decay", "blamed_pairs")
 READING_COLUMNS = ("fail_ends_episode", "max_steps_is_failure") + AQL_FACTORS
-DEFAULT_LEVELS = {"fail_ends_episode": True, "max_steps_is_failure": False, "q_normal_on_fail": False,
-                  "greedy_values": "total", "q_fail_tau": "current", "reblame": "replace",
-                  "p_fail_decay": 1.0, "blamed_pairs": "l+1"}
+DEFAULT_LEVELS = {name: getattr(Config(), name) for name in READING_COLUMNS}  # METHOD.md's defaults
 
 
 def _target(obs: Observations, algorithm: str) -> tuple[float, int, float]:
@@ -1057,31 +1056,11 @@ def _interval_text(p, low, high, digits: int = 1) -> str:
     return f"{_pct(p, digits)} (90% {_pct(low, digits)}–{_pct(high, digits)})"
 
 
-def describe_reading(row) -> str:
-    """A reading in words: the options that differ from METHOD.md's defaults."""
-    words = {"fail_ends_episode": ("#3", {False: "a fail state does not end the episode"}),
-             "max_steps_is_failure": ("#9", {True: "1,000 training steps count as a failure"}),
-             "q_normal_on_fail": ("#4", {True: "QN also updated on a fail move"}),
-             "greedy_values": ("#10", {"normal": "greedy run over QN"}),
-             "q_fail_tau": ("#5", {"frozen": "QF frozen at the failure's tau"}),
-             "reblame": ("#6", {"max": "a pair blamed again keeps the larger pF", "noisy_or": "pF combined as a noisy or"}),
-             "p_fail_decay": ("#7", {0.99: "pF fades by 1% per episode"}),
-             "blamed_pairs": ("#8", {"l": "eq. (5) over l pairs"})}
-    changed = []
-    for column, (number, levels) in words.items():
-        value = row.get(column, DEFAULT_LEVELS[column])
-        if value != DEFAULT_LEVELS[column]:
-            changed.append(f"{number} {levels.get(value, f'{column} = {value}')}")
-    return "; ".join(changed) if changed else "METHOD.md's defaults"
-
-
 def verdict(support: pd.DataFrame, predictive: pd.DataFrame, marginals: pd.DataFrame, saved: pd.DataFrame,
             design_check: pd.DataFrame, factors: list, headline: str, sets: dict,
             claims: pd.DataFrame | None = None):
     """The inference notebook's verdict, from its tables (a Verdict: text and facts). ``claims``:
     :func:`aql.analysis.worlds.holds_table` under ``headline``, for the paper's claims of speed."""
-    from .verdicts import Facts, Verdict
-
     f = Facts()
     loose = "convergence and length"
     s = support.set_index("observations")
@@ -1238,8 +1217,6 @@ def verdict(support: pd.DataFrame, predictive: pd.DataFrame, marginals: pd.DataF
 def paper_world_verdict(summary: pd.DataFrame, name: str, options: dict, observations: str, n_seeds: int):
     """The paper's-world notebook's verdict: how often each algorithm matches the paper in the
     inference's first cell, and its example runs beside the paper's words."""
-    from .verdicts import Facts, Verdict
-
     f = Facts()
     rows = summary.set_index("algorithm")
     ql, aq = rows.loc["ql"], rows.loc["aql"]

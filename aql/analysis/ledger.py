@@ -802,8 +802,21 @@ def reward_readings(rows: pd.DataFrame) -> dict[str, np.ndarray]:
         "return_from_start": np.where(goal, 100.0 * gamma ** (n - 1), np.nan),
         "last_episode": reward[:, -1],
         "training_total": reward.sum(axis=1),
-        "training_discounted": (reward * gamma[:, None] ** (steps - 1)).sum(axis=1),
+        "training_discounted": _exact_row_sums(reward * _powers(gamma[:, None], steps - 1)),
     }
+
+
+def _powers(base: np.ndarray, exponent: np.ndarray) -> np.ndarray:
+    """``base ** exponent`` element by element through the C library's pow: numpy's own may take
+    a vector path for some elements and not others, by where the array sits in memory, and the
+    two can differ in the last bit."""
+    return np.vectorize(math.pow, otypes=[float])(base, exponent)
+
+
+def _exact_row_sums(values: np.ndarray) -> np.ndarray:
+    """Each row's sum, correctly rounded (math.fsum): the same bits whatever the memory layout,
+    where numpy's vectorised sum groups the terms by the array's alignment."""
+    return np.array([math.fsum(row) for row in values], dtype=float)
 
 
 def reward_facts(f, rows: pd.DataFrame, key: str, what: str, algorithm: str):
@@ -1166,8 +1179,7 @@ def identity_facts(table: pd.DataFrame, facts=None):
 def setup_facts(config, grid, world, record, facts=None):
     """What the code and the map decide about the setup: the parameters (``config``, aql.Config's
     defaults), the world's masks, transitions and rewards, the temperature of every episode of a run
-    (``record``), the line styles of the figures, what eq. (1) reads."""
-    from ..figures import ALGORITHM_STYLE
+    (``record``), what eq. (1) reads (the figures' line styles: :func:`style_facts`)."""
     from ..learners import equations
     from ..world.grid import ACTION_NAMES, EAST, NORTH, SOUTH, WEST
     from ..world.transitions import INTO_FAIL, INTO_GOAL
@@ -1216,9 +1228,6 @@ def setup_facts(config, grid, world, record, facts=None):
     f.add("tau|at_min_after", bool((taus[floor - 1:] == config.tau_min).all()),
           "tau stays at tau_min from then on")
     f.add("tau|episode_200", float(taus[199]), "tau of episode 200")
-    for algorithm, style in ALGORITHM_STYLE.items():
-        f.add(f"style|{algorithm}", {"-": "solid", ":": "dotted"}.get(style["linestyle"], style["linestyle"]),
-              f"the line of {algorithm} in Figs. 4 and 5 (aql.figures.ALGORITHM_STYLE)")
     plain = lambda fn: getattr(fn, "py_func", fn)  # noqa: E731  (the Python function numba compiled)
     target = list(inspect.signature(plain(equations.q_learning_target)).parameters)
     update = list(inspect.signature(plain(equations.q_learning_update)).parameters)
@@ -1230,51 +1239,16 @@ def setup_facts(config, grid, world, record, facts=None):
     return f
 
 
-# --- plotting the measured claims -----------------------------------------------------------------
+def style_facts(styles: dict, facts=None):
+    """The line style of each algorithm in Figs. 4 and 5 (``styles``: algorithm -> its
+    ``linestyle``, :data:`aql.figures.ALGORITHM_STYLE`), as the paper names them."""
+    from .verdicts import Facts
 
-def plot_measured(curves: pd.DataFrame, block: int = 10):
-    """(a) share of runs whose training episode fails, (b) share of fail moves foreseen, (c) median
-    distinct pairs taken so far; rows: the reconstruction, the generated maps pooled."""
-    import matplotlib.pyplot as plt
-
-    from ..figures import ALGORITHM_STYLE
-
-    styles = {"ql": {**ALGORITHM_STYLE["ql"]}, "aql": {**ALGORITHM_STYLE["aql"]},
-              "aql_qnof": {"color": "#7d3c98", "linestyle": "-."}}
-    groups = list(dict.fromkeys(curves["maps"]))
-    fig, axes = plt.subplots(len(groups), 3, figsize=(13, 3.5 * len(groups)), squeeze=False)
-    for r, group in enumerate(groups):
-        for variant in VARIANTS:
-            part = curves[(curves["maps"] == group) & (curves["variant"] == variant)].sort_values("episode")
-            style = styles[variant]
-            label = VARIANT_LABELS[variant]
-            blocks = (part["episode"].to_numpy() - 1) // block
-            fail = part.groupby(blocks)["fail_share"].mean()
-            seen = part.groupby(blocks)[["fail_moves"]].sum()
-            seen["foreseen"] = (part["foreseen_share"].fillna(0) * part["fail_moves"]).groupby(blocks).sum()
-            seen_share = (seen["foreseen"] / seen["fail_moves"]).where(seen["fail_moves"] > 0)
-            x = fail.index.to_numpy() * block + block / 2
-            axes[r, 0].plot(x, fail.to_numpy(), color=style["color"], linestyle=style["linestyle"], label=label)
-            axes[r, 1].plot(x, seen_share.to_numpy(), color=style["color"], linestyle=style["linestyle"],
-                            label=label)
-            axes[r, 2].plot(part["episode"], part["pairs_visited_median"], color=style["color"],
-                            linestyle=style["linestyle"], label=label)
-        axes[r, 0].set_ylabel(f"{group}\nshare of runs")
-        axes[r, 1].set_ylabel("share of fail moves")
-        axes[r, 2].set_ylabel("distinct pairs (median over runs)")
-        for ax in axes[r]:
-            ax.set_xlabel("episode")
-            ax.set_xlim(0, curves["episode"].max())
-            ax.grid(alpha=0.3)
-        axes[r, 0].set_ylim(-0.02, 1.02)
-        axes[r, 1].set_ylim(-0.02, 1.02)
-    axes[0, 0].set_title(f"(a) training episodes ending in a fail state\n(blocks of {block} episodes)", fontsize=10)
-    axes[0, 1].set_title("(b) fail moves already foreseen: pF > 0\n(accelerated), QN < 0 (Q-learning)", fontsize=10)
-    axes[0, 2].set_title("(c) distinct state-action pairs\ntaken so far", fontsize=10)
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), frameon=False)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    f = facts if facts is not None else Facts()
+    for algorithm, style in styles.items():
+        f.add(f"style|{algorithm}", {"-": "solid", ":": "dotted"}.get(style["linestyle"], style["linestyle"]),
+              f"the line of {algorithm} in Figs. 4 and 5 (aql.figures.ALGORITHM_STYLE)")
+    return f
 
 
 def measured_alt(f) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..config import Config
 from .summaries import convergence_or_never, summarize
 
 # The factors of the factorial studies (data/sweeps/factorial_*.yaml) and their METHOD.md question.
@@ -16,9 +17,7 @@ FACTORS = {
     "fail_ends_episode": 3, "q_normal_on_fail": 4, "q_fail_tau": 5, "reblame": 6,
     "p_fail_decay": 7, "blamed_pairs": 8, "reading": 9, "greedy_values": 10,
 }
-DEFAULT_LEVELS = {"fail_ends_episode": True, "q_normal_on_fail": False, "q_fail_tau": "current",
-                  "reblame": "replace", "p_fail_decay": 1.0, "blamed_pairs": "l+1",
-                  "greedy_values": "total"}
+DEFAULT_LEVELS = {name: getattr(Config(), name) for name in FACTORS if name != "reading"}  # METHOD.md's
 
 
 def one_at_a_time(runs: pd.DataFrame, default: str = "default readings") -> pd.DataFrame:

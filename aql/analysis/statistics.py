@@ -162,10 +162,10 @@ def write_study(path: Path, worlds: list[dict], n_seeds: int, root_seed: int,
     temporary = path.with_name(f".{path.name}.tmp")
     runs.to_parquet(temporary, index=False, compression="zstd")
     temporary.replace(path)
-    from ..runs.spec import code_fingerprint
+    from ..runs.spec import result_code_fingerprint
 
     write_sidecar(path, {"spec": "statistics", "runs": len(runs), "n_seeds": n_seeds,
-                         "result_code_fingerprint": code_fingerprint(),
+                         "result_code_fingerprint": result_code_fingerprint(),
                          "root_seed": root_seed, "worlds": [world_identity(w) for w in worlds],
                          "make": "make study-statistics"})
     return runs

@@ -18,6 +18,10 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from ..config import Config
+
+DEFAULTS = Config()  # METHOD.md's default readings
+
 
 class Verdict(NamedTuple):
     text: str
@@ -440,14 +444,42 @@ def _world_row_text(f, row: str, head, seeds: pd.DataFrame, n_seeds: int, paper:
             f"{paper['final_greedy_steps']} actions.")
 
 
+def describe_reading(row) -> str:
+    """A reading in words: the options that differ from METHOD.md's defaults."""
+    words = {"fail_ends_episode": ("#3", {False: "a fail state does not end the episode"}),
+             "max_steps_is_failure": ("#9", {True: "1,000 training steps count as a failure"}),
+             "q_normal_on_fail": ("#4", {True: "QN also updated on a fail move"}),
+             "greedy_values": ("#10", {"normal": "greedy run over QN"}),
+             "q_fail_tau": ("#5", {"frozen": "QF frozen at the failure's tau"}),
+             "reblame": ("#6", {"max": "a pair blamed again keeps the larger pF", "noisy_or": "pF combined as a noisy or"}),
+             "p_fail_decay": ("#7", {0.99: "pF fades by 1% per episode"}),
+             "blamed_pairs": ("#8", {"l": "eq. (5) over l pairs"})}
+    changed = []
+    for column, (number, levels) in words.items():
+        default = getattr(DEFAULTS, column)
+        value = row.get(column, default)
+        if value != default:
+            changed.append(f"{number} {levels.get(value, f'{column} = {value}')}")
+    return "; ".join(changed) if changed else "METHOD.md's defaults"
+
+
+def describe_end(path: pd.DataFrame, end: str) -> str:
+    """How a greedy run of :func:`aql.figures.fig6.path_table` ended, in words."""
+    if end == "goal":
+        return f"reaches goal {path['next_state'].iloc[-1]} in {len(path)} actions"
+    if end == "fail":
+        return f"enters fail state {path['next_state'].iloc[-1]} after {len(path)} actions"
+    if end == "loop":
+        return f"loops: after {len(path)} actions it is back in state {path['next_state'].iloc[-1]}"
+    return f"stopped at the cap, {len(path)} actions"
+
+
 def in_world(verdict: Verdict, world, world_row: str) -> Verdict:
     """A figure notebook's verdict in a drawn world (:func:`aql.notebook.figure_world`, rank >= 1):
     a first paragraph names the world and where its own reading of the accelerated algorithm runs
     (``world_row``, e.g. "the row `aql_qnof`"); in the reconstruction (rank 0) the verdict as it is."""
     if world.rank == 0:
         return verdict
-    from .inference import describe_reading
-
     shared = describe_reading(world.shared)
     limit = world.shared.get("max_steps")
     text = (f"**In {world.label}, not on our reconstruction.** Both algorithms run on the map `{world.map_name}` "
@@ -473,7 +505,6 @@ def fig6_optimal_path(runs: list[dict], context: pd.DataFrame, shortest: int, se
     goal_reward * gamma**k along the path) and converged (agree with the optimal values), or why
     it has no path; then the ``context`` over seeds. ``names``: the algorithms' names
     (:data:`aql.ALGORITHMS`); ``paper``: :data:`aql.analysis.convergence.PAPER`."""
-    from ..figures.fig6 import describe_end
     from ..world.grid import ACTION_NAMES
 
     f = Facts()

@@ -105,7 +105,9 @@ def build_parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; SIGTERM becomes :class:`Terminated` meanwhile (then the handler before)."""
+    """Run one command; SIGTERM becomes :class:`Terminated` meanwhile (then the handler before).
+    ``argv`` None is the process's own command line: once it has run, a signal no longer stops
+    anything (:func:`_finished`), and one that came is named on stderr."""
     import threading
 
     if threading.current_thread() is not threading.main_thread():
@@ -115,13 +117,41 @@ def main(argv: list[str] | None = None) -> int:
     if previous_int is signal.default_int_handler:  # not where Ctrl-C is ignored (a background job)
         signal.signal(signal.SIGINT, _interrupt)
     try:
-        return _main(argv)
+        return _main(argv, finishing=argv is None)
     finally:
-        signal.signal(signal.SIGTERM, previous)
-        signal.signal(signal.SIGINT, previous_int)
+        if argv is None:  # the process exits next, with the command's own code
+            for name in LATE:
+                print(f"aql: {name} came after the command had finished; its output is complete",
+                      file=sys.stderr)
+            # ignored, not handled: the interpreter's exit resets a handler to the signal's own
+            # action (the process would end at -2), an ignored signal it leaves ignored
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        else:
+            signal.signal(signal.SIGTERM, previous)
+            signal.signal(signal.SIGINT, previous_int)
 
 
-def _main(argv: list[str] | None) -> int:
+LATE: list[str] = []  # the signals that came once the process's command had finished
+
+
+def _late(signum, frame):
+    LATE.append(signal.Signals(signum).name)
+
+
+def _finished(code: int, finishing: bool) -> int:
+    """``code``, once a signal that comes no longer stops anything if ``finishing`` (the process's
+    own command, done: a signal now could only turn a finished command's exit code into the
+    signal's), and any signal recorded meanwhile raised again."""
+    if finishing:
+        signal.signal(signal.SIGTERM, _late)
+        if signal.getsignal(signal.SIGINT) is _interrupt:
+            signal.signal(signal.SIGINT, _late)
+    raise_if_signalled()  # a signal whose exception was swallowed is still reported
+    return code
+
+
+def _main(argv: list[str] | None, finishing: bool = False) -> int:
     known: tuple[type[Exception], ...] = (UsageError,)
     try:
         from ..config import ConfigError
@@ -135,11 +165,10 @@ def _main(argv: list[str] | None) -> int:
         if argv[:1] == ["reproduce"]:  # parses its own arguments
             from ..notebook import reproduce
 
-            return reproduce.main(argv[1:])
+            return _finished(reproduce.main(argv[1:]), finishing)
         args = build_parser().parse_args(argv)
-        code = importlib.import_module(f"{__name__}.{args.command}").main(args)
-        raise_if_signalled()  # a signal whose exception was swallowed is still reported
-        return code
+        return _finished(importlib.import_module(f"{__name__}.{args.command}").main(args),
+                         finishing)
     except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM during a sweep
         signal_handled()
         print(f"\naql: {stop}" if str(stop) else "\naql: interrupted", file=sys.stderr)

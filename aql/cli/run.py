@@ -232,7 +232,7 @@ def own_store(store: Path) -> bool:
 def main(args) -> int:
     from ..provenance import write_sidecar
     from ..runs.engine import Sweep, check_tasks_fit, plan, run_sweep
-    from ..runs.records import EPISODE_ARRAYS
+    from ..learners.record import EPISODE_ARRAYS
     from ..runs.spec import check_root_seed, format_seeds, make_spec, parse_seeds
     from ..runs.store import StoreError, file_sha256, remove_if_no_work, remove_stale_temporaries
     from ..world.grid import load_map

@@ -96,8 +96,8 @@ def main(args) -> int:
             manifest = read_manifest(sweep.root)
             rows = write_table(sweep, args, spec, {
                 "result_code_fingerprint": manifest.get("code", "not recorded by the store"),
-                "computed_by_commit": manifest.get("code_commit", "not recorded by the store's "
-                                                   "manifest (written before it kept it)"),
+                "computed_by_code": manifest.get("code_fingerprint", "not recorded by the store's "
+                                                 "manifest (written before it kept it)"),
             })
         if not args.quiet:
             print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points read as stored in "
@@ -116,10 +116,10 @@ def main(args) -> int:
     raise_if_signalled()
     path, rows = write_runs(sweep)
     if args.table is not None:
-        from ..runs.spec import code_fingerprint
+        from ..runs.spec import result_code_fingerprint
 
-        write_table(sweep, args, spec, {"result_code_fingerprint": code_fingerprint(),
-                                        "computed_by_commit": "the code of this sidecar's code_commit"})
+        write_table(sweep, args, spec, {"result_code_fingerprint": result_code_fingerprint(),
+                                        "computed_by_code": "the code of this sidecar's code_fingerprint"})
     if not args.quiet:
         computed = sum(len(task.seeds) for task in sweep.tasks.values())
         print(f"{spec.name}: {rows} runs of {len(sweep.points)} grid points, from {computed} runs "
@@ -130,16 +130,14 @@ def main(args) -> int:
 
 def write_table(sweep, args, spec, computed_by: dict) -> int:
     """Write the per-run table to ``--table`` and its sidecar (``computed_by``: the result code's
-    fingerprint and commit); returns the rows. Warns when the code has uncommitted changes."""
-    import json
-
+    fingerprint and the whole code's that computed the runs); returns the rows."""
     from ..provenance import write_sidecar
     from ..runs.engine import write_runs
 
     with deferred_signals():  # the table and its sidecar: no signal between them
         _, rows = write_runs(sweep, args.table)
         try:
-            sidecar = write_sidecar(args.table, {
+            write_sidecar(args.table, {
                 "spec": spec.name, "spec_file": args.spec.name, "runs": rows,
                 "grid_points": len(sweep.points), "tasks": len(sweep.tasks),
                 "seeds": len(spec.seeds), "root_seed": spec.root_seed, **computed_by,
@@ -147,9 +145,4 @@ def write_table(sweep, args, spec, computed_by: dict) -> int:
         except BaseException:  # a table without its sidecar is not left
             args.table.unlink(missing_ok=True)
             raise
-    recorded = json.loads(sidecar.read_text())["code_commit"]
-    if recorded.endswith("+dirty"):  # said even with --quiet: tests/test_sidecars.py refuses it
-        print(f"aql sweep: warning: the code has uncommitted changes, so {sidecar} records "
-              f"code_commit {recorded}; commit them, then write the table again with "
-              "--as-stored before committing it", file=sys.stderr)
     return rows

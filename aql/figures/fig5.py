@@ -18,7 +18,7 @@ import pandas as pd
 
 from ..analysis.convergence import settle_episode
 from ..analysis.summaries import median_or_never
-from ..runs.experiment import pair_column
+from ..learners.record import pair_column
 
 from matplotlib.offsetbox import AnchoredOffsetbox, HPacker, TextArea
 

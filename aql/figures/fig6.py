@@ -1,7 +1,7 @@
 """Fig. 6: the final greedy path from S with the Q value of each action taken, over the learned values.
 
-The path is the protocol's own last greedy run (:attr:`aql.runs.experiment.RunRecord.final_path`,
-ended as :attr:`~aql.runs.experiment.RunRecord.greedy_end` says), laid out one row per
+The path is the protocol's own last greedy run (:attr:`aql.learners.record.RunRecord.final_path`,
+ended as :attr:`~aql.learners.record.RunRecord.greedy_end` says), laid out one row per
 action by :func:`path_table`; :func:`check_greedy_path` holds it to
 :func:`aql.learners.protocol.greedy_path` run again on the final tables with the run's
 Config. :func:`value_map` gives, per state, the value the greedy rule follows
@@ -94,17 +94,6 @@ def path_table(record, grid: GridMap) -> tuple[pd.DataFrame, str]:
         path["k"] = np.nan
         path["settled_q"] = np.nan
     return path, end
-
-
-def describe_end(path: pd.DataFrame, end: str) -> str:
-    """How a greedy run of :func:`path_table` ended, in words."""
-    if end == "goal":
-        return f"reaches goal {path['next_state'].iloc[-1]} in {len(path)} actions"
-    if end == "fail":
-        return f"enters fail state {path['next_state'].iloc[-1]} after {len(path)} actions"
-    if end == "loop":
-        return f"loops: after {len(path)} actions it is back in state {path['next_state'].iloc[-1]}"
-    return f"stopped at the cap, {len(path)} actions"
 
 
 def check_greedy_path(record, grid: GridMap) -> bool:

@@ -9,7 +9,7 @@ branch of Table II (the compiled ``blame_trace``), the greedy run(s) after
 each episode. The equations are the very functions of
 :mod:`aql.learners.equations` and :mod:`aql.learners.protocol`, called from
 Python, and the learner draws from the generators of
-:func:`aql.runs.experiment.generators` in the order ``run_protocol`` does. So
+:func:`aql.learners.record.generators` in the order ``run_protocol`` does. So
 on a deterministic environment a run gives exactly the records of the
 compiled engine on that environment's world (tested on FrozenLake and on
 :class:`aql.world.gym_env.FailGridEnv`).
@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import DEFAULT_ROOT_SEED, Config, ConfigError, Settings
-from ..runs.experiment import (
+from .record import (
     RunRecord,
     check_algorithm,
     generators,
@@ -86,7 +86,7 @@ def env_seed(seed: int, root_seed: int = DEFAULT_ROOT_SEED) -> int:
     """The seed of the environment's first reset in run ``seed``: it depends on (root seed, seed).
 
     Drawn from child 3 of the run's ``SeedSequence(root_seed, spawn_key=(seed,))``,
-    after the three children of :func:`aql.runs.experiment.generators`.
+    after the three children of :func:`aql.learners.record.generators`.
     """
     generators(seed, root_seed)  # the same checks of seed and root seed
     child = np.random.SeedSequence(int(root_seed), spawn_key=(int(seed), ENV_SEED_CHILD))
@@ -323,7 +323,7 @@ def run_env(algorithm: str, env, seed: int, config: Config | None = None, *,
     environment deterministic, so a greedy run that revisits a state is a loop
     and stops; ``unwrap`` steps ``env.unwrapped`` rather than ``env`` (see the
     module docstring for both, and for where this differs from the compiled
-    engine). ``tracked_pairs`` as in :func:`aql.runs.experiment.run`.
+    engine). ``tracked_pairs`` as in :func:`aql.api.run`.
     Returns a RunRecord without a trace.
     """
     check_algorithm(algorithm)

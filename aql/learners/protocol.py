@@ -7,7 +7,7 @@ both algorithms: with ``accelerated`` off, no pair is ever blamed, every
 into a fail state takes the fail branch of Table II instead of eq. (1).
 
 Everything random comes from the three generators passed in, so a seed
-decides a run entirely (:func:`aql.runs.experiment.generators`).
+decides a run entirely (:func:`aql.learners.record.generators`).
 """
 
 from __future__ import annotations

@@ -318,7 +318,8 @@ class World(NamedTuple):
 def figure_world(rank: int) -> World:
     """The world of a figure notebook's ``world`` parameter (:class:`World`)."""
     from .. import load_map
-    from ..analysis.inference import AQL_FACTORS, consistent_readings, describe_reading
+    from ..analysis.inference import AQL_FACTORS, consistent_readings
+    from ..analysis.verdicts import describe_reading
     from ..paths import MAPS_DIR, PACKAGE_DIR, PAPER_MAP
 
     if isinstance(rank, bool) or not isinstance(rank, int) or rank < 0:

@@ -199,21 +199,19 @@ def _quiet_client_logs():
 
 
 def run_dask(tasks, parts: Path, scheduler: str, jobs: int, progress, fingerprint: str,
-             retries: int = 3, stored=None) -> None:
+             compute_task, is_done, retries: int = 3, stored=None) -> None:
     """Compute ``tasks`` ([(key, task)]) on a Dask cluster; see the module docstring.
+    ``compute_task(task, key, parts, fingerprint)`` runs on a worker and stores the task's
+    partition; ``is_done(parts, key, task)`` says whether it is in place (the engine's two);
     ``stored(key)``, in this process, as each task's partition is in place."""
-    from .engine import compute_task
-
     check_scheduler(scheduler)  # the address and both waits, refused before anything starts
     limit, seconds = no_worker_seconds(), connect_seconds()
     if not tasks:
         return
 
     def kept() -> int:  # the tasks whose partitions are in the store (the workers write them)
-        from .engine import _is_done
-
         try:
-            return sum(1 for key, task in tasks if _is_done(parts, key, task))
+            return sum(1 for key, task in tasks if is_done(parts, key, task))
         except OSError:  # a store that cannot be read now: say none rather than fail
             return 0
 

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..learners.stopping import deferred_signals, record_signal
-from .spec import Spec, Task, code_fingerprint
+from .spec import Spec, Task, result_code_fingerprint
 from .store import (
     BadPartition,
     StoreError,
@@ -72,7 +72,7 @@ class Terminated(KeyboardInterrupt):
 
 
 def _code_fingerprint() -> str:
-    return code_fingerprint()
+    return result_code_fingerprint()
 
 
 # --- one task -------------------------------------------------------------------------------
@@ -102,7 +102,8 @@ def records_table(records, record_episodes):
     import pyarrow as pa
 
     from .arrow import array
-    from .records import episode_arrays, run_row
+    from ..learners.record import episode_arrays
+    from .records import run_row
 
     rows = []
     for record in records:
@@ -349,7 +350,7 @@ def explode_episodes(table):
     import pyarrow as pa
 
     from .arrow import array, list_offsets, list_values, strings_of_codes, to_numpy
-    from .records import EPISODE_CODES
+    from ..learners.record import EPISODE_CODES
 
     lists = [c for c in table.column_names if c.startswith("episode_")]
     if not lists:
@@ -385,11 +386,11 @@ def plan(spec: Spec):
 
 
 def _manifest(spec: Spec, points, keys) -> dict:
-    from ..provenance import code_commit
+    from ..provenance import code_fingerprint
 
     return {
-        "name": spec.name, "spec_file": spec.path, "spec": spec.text, "code": code_fingerprint(),
-        "code_commit": code_commit(), "runs": run_identity(spec),
+        "name": spec.name, "spec_file": spec.path, "spec": spec.text, "code": result_code_fingerprint(),
+        "code_fingerprint": code_fingerprint(), "runs": run_identity(spec),
         "points": [_manifest_point(p, k) for p, k in zip(points, keys)],
     }
 
@@ -499,7 +500,8 @@ def _run_in_store(spec, root, holder, jobs, scheduler, progress, points, keys, t
             else:
                 from .distributed import run_dask
 
-                run_dask(missing, parts, scheduler, jobs, report, fingerprint, stored=stored)
+                run_dask(missing, parts, scheduler, jobs, report, fingerprint, compute_task,
+                         _is_done, stored=stored)
         except KeyboardInterrupt as stop:
             with deferred_signals():
                 remove_temporaries(parts)  # what the killed workers were writing

@@ -1,29 +1,27 @@
-"""What a run leaves in a sweep's table: one row of numbers per run, and, on request, its episodes.
+"""What a run leaves in a sweep's table: one row of numbers per run.
 
-:func:`run_row` condenses a :class:`~aql.runs.experiment.RunRecord` into the
+:func:`run_row` condenses a :class:`~aql.learners.record.RunRecord` into the
 numbers the paper reports and the ones its claims need (the columns are
-listed in :data:`ROW_COLUMNS` with what each means). :func:`episode_arrays`
-keeps chosen per-episode records (the greedy length of every episode, say)
-as arrays, stored as list columns.
+listed in :data:`ROW_COLUMNS` with what each means). The chosen per-episode
+records (the greedy length of every episode, say) are
+:func:`aql.learners.record.episode_arrays`, stored as list columns.
 """
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..analysis.convergence import (
+from ..config import PAPER_TRACKED_PAIRS
+from ..learners.convergence import (
     convergence_episode,
     first_episode_where,
     last_episode_where,
     success_convergence_episode,
 )
-from ..config import PAPER_TRACKED_PAIRS
-from ..learners.protocol import FAIL, GOAL, GREEDY_ENDS, OUTCOMES, TRUNCATED
-from .experiment import RunRecord, pair_column
+from ..learners.protocol import FAIL, GOAL, GREEDY_ENDS, TRUNCATED
+from ..learners.record import RunRecord, pair_column
 
 # Every column of a run's row: name -> what it is.
 ROW_COLUMNS = {
-    "seed": "the run's seed (its random streams: aql.runs.experiment.generators)",
+    "seed": "the run's seed (its random streams: aql.learners.record.generators)",
     "convergence_stable": "first episode from which the greedy length stays at its final value "
                           "(METHOD.md #12 'stable'); NaN if the last greedy run fails",
     "convergence_first_goal": "first episode whose greedy run reaches a goal (#12 'first_goal')",
@@ -98,43 +96,3 @@ def run_row(record: RunRecord) -> dict:
         row[pair_column("updates", pair)] = int(updates[last])
         row[pair_column("first_update", pair)] = first_episode_where(updates > 0)
     return row
-
-
-# Per-episode records a sweep can keep, as list columns: name -> what (in the order of
-# ``aql run``'s tidy table).
-EPISODE_ARRAYS = {
-    "tau": "the temperature of eq. (6) in each episode",
-    "new_pairs": "state-action pairs taken for the first time in each episode",
-    "new_states": "states left for the first time in each episode",
-    "fails_foreseen": "fail moves of each episode whose pair was already blamed (pF > 0)",
-    "fails_feared": "fail moves of each episode whose pair already had QN < 0",
-    "train_steps": "training steps of each episode",
-    "train_fails": "moves into a fail state in each episode",
-    "outcome": "how each training episode ended: goal, fail or truncated",
-    "greedy_steps": "greedy length after each episode (greedy_cap when it reaches no goal)",
-    "greedy_end": "how each greedy run ended: goal, fail, loop or cap",
-    "greedy_sum_q_normal": "sum of QN along each greedy path",
-    "greedy_sum_q_total": "sum of QT along each greedy path",
-    "greedy_success": "share of each episode's greedy runs reaching a goal",
-    "greedy_mean_steps": "their mean length",
-    "tracked_q": "QN of each tracked pair after each episode (columns q_<state>_<action>)",
-    "tracked_updates": "eq. (1) updates of each tracked pair so far (updates_<state>_<action>)",
-}
-# Arrays stored as codes, and the names the codes stand for.
-EPISODE_CODES = {"outcome": OUTCOMES, "greedy_end": GREEDY_ENDS}
-
-
-def episode_arrays(record: RunRecord, names) -> dict[str, np.ndarray]:
-    """The chosen per-episode arrays of a run; a tracked pair's become ``q_<s>_<a>`` etc."""
-    arrays = {}
-    for name in names:
-        if name not in EPISODE_ARRAYS:
-            raise KeyError(name)
-        if name in ("tracked_q", "tracked_updates"):
-            prefix = "q" if name == "tracked_q" else "updates"
-            values = getattr(record, name)
-            for j, pair in enumerate(record.tracked_pairs):
-                arrays[pair_column(prefix, pair)] = values[:, j]
-        else:
-            arrays[name] = getattr(record, name)
-    return arrays

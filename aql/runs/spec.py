@@ -22,7 +22,7 @@ A spec (``data/sweeps/*.yaml`` holds the ones behind the notebooks)::
       - {name: "#3 fail does not end the episode", fail_ends_episode: false}
     options:                           # any aql.Config field; a list is swept: the Cartesian
       q_normal_on_fail: [false, true]  # product of every list, within each reading
-    record_episodes: [greedy_steps]    # per-episode arrays to keep (aql.runs.records.EPISODE_ARRAYS)
+    record_episodes: [greedy_steps]    # per-episode arrays to keep (aql.learners.record.EPISODE_ARRAYS)
     track: [[394, 1], [67, 1]]         # pairs whose updates are counted (default: Fig. 5's four)
     batch_seeds: 50                    # seeds per task (a task is the unit of work and of storage)
 
@@ -472,7 +472,7 @@ class Task:
             "world": self.source.key_data(), "config": _config_fields(self.config),
             "algorithm": self.algorithm, "seeds": list(self.seeds), "root_seed": self.root_seed,
             "tracked": None if self.tracked_pairs is None else [list(p) for p in self.tracked_pairs],
-            "episodes": list(self.record_episodes), "code": code_fingerprint(),
+            "episodes": list(self.record_episodes), "code": result_code_fingerprint(),
         }, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
@@ -485,19 +485,22 @@ def _config_fields(config: Config) -> dict:
 _CONFIG_NAMES = tuple(Config.names())
 
 
-# The modules whose code decides what a task computes: an edit to any starts new partitions.
-RESULT_MODULES = ("config", "learners/equations", "learners/protocol", "world/transitions",
-                  "world/grid", "runs/experiment", "runs/records", "analysis/convergence")
+# The modules whose code decides what a task computes: a change to what any computes (not to its
+# docstrings or comments, aql.provenance.code_of) starts new partitions.
+RESULT_MODULES = ("paper", "config", "learners/equations", "learners/protocol", "learners/record",
+                  "learners/convergence", "world/transitions", "world/grid", "runs/experiment",
+                  "runs/records")
 
 
 @lru_cache(maxsize=1)
-def code_fingerprint() -> str:
-    """The hash of :data:`RESULT_MODULES` as this process first read them, then kept: the code it
-    runs, even if the files are edited while a sweep goes on. A worker forked from the client
-    inherits the client's; a Dask worker computes its own, and refuses tasks if it differs."""
-    from ..jit import source_fingerprint
+def result_code_fingerprint() -> str:
+    """The fingerprint of :data:`RESULT_MODULES` (:func:`aql.provenance.source_fingerprint`) as
+    this process first read them, then kept: the code it runs, even if the files are edited
+    while a sweep goes on. A worker forked from the client inherits the client's; a Dask worker
+    computes its own, and refuses tasks if it differs."""
+    from ..provenance import source_fingerprint
 
-    return source_fingerprint(RESULT_MODULES)
+    return source_fingerprint([f"{name}.py" for name in RESULT_MODULES])
 
 
 @dataclass(frozen=True)
@@ -649,7 +652,7 @@ def _parse(data, label, base, path) -> Spec:
         raise SpecError("readings: two readings have the same name")
 
     record = data.get("record_episodes", [])
-    from .records import EPISODE_ARRAYS
+    from ..learners.record import EPISODE_ARRAYS
 
     if not isinstance(record, list):
         raise SpecError(f"record_episodes: expected a list, got {record!r}")
@@ -802,7 +805,7 @@ def make_spec(sources, algorithms, seeds, config: Config | None = None,
               batch_seeds: int = 50, name: str = "runs", readings=None) -> Spec:
     """A spec from Python objects: maps (GridMap or MapSource), one config (or named
     ``readings``: [(name, {option: value})]), algorithms, seeds. Checked as a file's would be."""
-    from .records import EPISODE_ARRAYS
+    from ..learners.record import EPISODE_ARRAYS
 
     config = config if config is not None else Config()
     defaults = Config()

@@ -1,4 +1,4 @@
-"""The codebook of the committed tables, data/README.md: ``python -m aql.runs.codebook [--check]``.
+"""The codebook of the committed tables, data/README.md: ``python -m aql.report.codebook [--check]``.
 
 Every column of the per-run tables (the sweep engine's, :mod:`aql.runs.records`, and the
 identity and options of its runs, :class:`aql.config.Config`) and of the stochastic study's
@@ -16,7 +16,7 @@ import sys
 from ..analysis.stochastic import POINT_COLUMNS
 from ..config import Config
 from ..paths import DATA_DIR
-from .records import ROW_COLUMNS
+from ..runs.records import ROW_COLUMNS
 
 CODEBOOK = DATA_DIR / "README.md"
 NONE = "null"  # how a table says "none" or "never" (aql.runs.engine.nan_to_null)
@@ -149,7 +149,7 @@ def render() -> str:
     lines = [
         "# data/: the codebook of the tables",
         "",
-        "Written by `python -m aql.runs.codebook` from the code's own definitions",
+        "Written by `python -m aql.report.codebook` from the code's own definitions",
         "(`aql/runs/records.py`, `aql/config.py`, `aql/runs/engine.py`, `aql/analysis/stochastic.py`);",
         "a test checks that every column of every committed table is here.",
         "",
@@ -191,13 +191,13 @@ def render() -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m aql.runs.codebook", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m aql.report.codebook", description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="exit 1 if data/README.md is out of date")
     args = parser.parse_args(argv)
     text = render()
     if args.check:
         if not CODEBOOK.exists() or CODEBOOK.read_text(encoding="utf-8") != text:
-            print(f"{CODEBOOK}: out of date; run python -m aql.runs.codebook", file=sys.stderr)
+            print(f"{CODEBOOK}: out of date; run python -m aql.report.codebook", file=sys.stderr)
             return 1
         return 0
     CODEBOOK.write_text(text, encoding="utf-8")

@@ -1,0 +1,1 @@
+"""Sentences and documents from computed numbers: the layer above aql.analysis (numbers in, text out)."""
