@@ -39,6 +39,7 @@ def generators(seed: int, root_seed: int = DEFAULT_ROOT_SEED):
 
 
 def check_algorithm(algorithm: str) -> str:
+    """``algorithm`` if it is one of :data:`aql.config.ALGORITHMS`, else ConfigError naming them."""
     if algorithm not in ALGORITHMS:
         raise ConfigError(f"algorithm must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
     return algorithm
