@@ -18,12 +18,8 @@ from aql.analysis import claims as ledger
 from aql.analysis.claims import CLAIMS, Claim, claims_table
 from aql.paths import ROOT
 
-ALLOWED_NOTEBOOKS = {
-    "table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
-    "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path",
-    "readings", "map_ensemble", "inference", "statistics", "stochastic",
-    "gymnasium_envs", "claims",
-}
+# the notebooks of the repository, as its files say (not the registry, which the test holds to them)
+ALLOWED_NOTEBOOKS = {p.stem for p in (ROOT / "notebooks").glob("*.ipynb") if not re.search(r"_world\d+$", p.stem)}
 SLUG = re.compile(r"^[a-z0-9]+(?:-[a-z0-9]+)*$")
 SECTION = re.compile(r"^(Abstract|I|II|III|III-A|III-B|IV|IV-A|IV-B|V|Table I|Table II"
                      r"|Fig\. [1-6] caption)$")

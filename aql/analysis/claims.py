@@ -43,7 +43,7 @@ Fields of a claim:
 ``measure``
     One sentence: the number(s) that would test it in this repository.
 ``notebook``
-    The notebook that shows (or will show) it, one of :data:`NOTEBOOKS`, or ``""``.
+    The notebook that shows (or will show) it, one of :data:`aql.producers.NOTEBOOKS`, or ``""``.
 ``testable``
     False only when nothing in a simulation can test it (the literature, real robots).
 """
@@ -55,14 +55,10 @@ from dataclasses import dataclass, fields
 
 import pandas as pd
 
+from ..producers import NOTEBOOKS  # the notebooks a claim may name
+
 KINDS = ("quantitative", "qualitative")
 SCOPES = ("result", "property", "background", "setup")
-NOTEBOOKS = (
-    "table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
-    "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path",
-    "readings", "map_ensemble", "inference", "statistics", "stochastic",
-    "gymnasium_envs", "claims",
-)
 # What a run's records depend on (METHOD.md question numbers).
 QL_RUN = (1, 3, 9, 14, 16, 18)  # map, fail ends episode, step limit, first k, bootstrap, QL's tau
 AQL_RUN = (1, 3, 4, 5, 6, 7, 8, 9, 14, 16)  # + QN on fail, tau of QF, re-blame, fading, l or l+1

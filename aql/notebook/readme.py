@@ -18,6 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..paths import DATA_DIR, ROOT, SWEEPS_DIR
+from ..producers import NOTEBOOKS
 
 README = ROOT / "README.md"
 BLOCK = re.compile(r"(<!-- aql:(?P<name>[a-z_0-9]+) -->\n)(?P<body>.*?)(<!-- /aql:(?P=name) -->)", re.S)
@@ -193,9 +194,7 @@ BLOCKS = {
     "studies": studies,
     "speed": speed,
 }
-for _name in ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
-              "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path", "readings",
-              "map_ensemble", "inference", "paper_world", "statistics", "stochastic", "gymnasium_envs", "claims"):
+for _name in NOTEBOOKS:
     BLOCKS[f"verdict_{_name}"] = verdict_block(_name, 0)
 
 

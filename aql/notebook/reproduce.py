@@ -46,17 +46,15 @@ import papermill  # noqa: E402
 
 from . import PROGRESS_FILE_VARIABLE  # noqa: E402
 from ..paths import NOTEBOOK_SOURCES, NOTEBOOKS_DIR, ROOT  # noqa: E402
+from ..producers import NOTEBOOKS  # noqa: E402
 
 FAILED_DIR = ROOT / "build" / "failed"
 KEPT_PAPERMILL_KEYS = ("parameters", "default_parameters")
 
 
 # The order in which the notebooks run: one that reads another's data files comes after it
-# (map_ensemble reads the readings summary; paper_world and statistics read the maps inference saves; claims
-# reads every notebook's data). A notebook missing from the list runs last, by name.
-ORDER = ("table1_2_algorithms", "fig1_block_diagram", "fig2_traces", "fig3_map",
-         "fig4_learning_curve", "fig5_q_values", "fig6_optimal_path", "readings", "map_ensemble",
-         "inference", "paper_world", "statistics", "stochastic", "gymnasium_envs", "claims")
+# (aql.producers). A notebook missing from the list runs last, by name.
+ORDER = NOTEBOOKS
 
 
 def notebooks() -> list[Path]:
