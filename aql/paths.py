@@ -49,3 +49,75 @@ def read_text_file(path: Path, limit: int, what: str) -> str:
         raise UnreadableFile(f"{path}: larger than {limit // 2**20} MiB, more than a {what} "
                              "can be")
     return data.decode("utf-8")
+
+
+# Writing a file whole or not at all: its bytes go to a temporary name beside it (the same
+# folder, so the rename is atomic), which is then renamed over it. The temporary is named
+# '.NAME.tmp-PID' (:func:`temporary_name`): hidden, and with the pid of the process that
+# writes it, so that a later run can tell a temporary a killed process left (kill -9, a power
+# cut) from one a running process is still writing (:func:`process_alive`).
+
+def temporary_name(path: Path) -> Path:
+    """Where ``path`` is written before it is renamed into place: ``.NAME.tmp-PID`` beside it
+    (:func:`aql.runs.store.remove_stale_temporaries` knows the pattern)."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+class write_atomically:
+    """Write ``path`` whole or not at all: ``with write_atomically(path) as temporary:`` gives
+    the temporary path to write the new bytes to (:func:`temporary_name`, unless ``temporary``
+    names another); when the block ends normally it is renamed over ``path`` (``os.replace``),
+    so ``path`` is either as it was or whole. The temporary never outlives the block: it is
+    removed when the block raises (an OSError such as a full disk, a KeyboardInterrupt,
+    anything) or the rename fails, and the exception propagates unchanged. Whatever writes the
+    temporary must have closed it by the end of the block.
+
+    A writer whose file is written over many calls (not one block) keeps the object and ends it
+    with :meth:`place` (the rename) or :meth:`discard` (the removal) instead."""
+
+    def __init__(self, path: Path, temporary: Path | None = None):
+        self.path = Path(path)
+        self.temporary = temporary_name(self.path) if temporary is None else Path(temporary)
+
+    def __enter__(self) -> Path:
+        return self.temporary
+
+    def __exit__(self, kind, error, traceback) -> bool:
+        if kind is None:
+            self.place()
+        else:
+            self.discard()
+        return False  # an exception of the block propagates
+
+    def place(self) -> None:
+        """Rename the temporary over ``path``; the temporary is gone either way."""
+        try:
+            os.replace(self.temporary, self.path)
+        finally:
+            self.discard()
+
+    def discard(self) -> None:
+        """Remove the temporary (if it is there); ``path`` is left as it was."""
+        self.temporary.unlink(missing_ok=True)
+
+
+def process_alive(pid: int) -> bool:
+    """Whether ``pid`` is a running process other than this one (a temporary named with this
+    process's own pid is an earlier process's that had the same pid, or this one's own, which
+    the caller knows about). No pid at all (0, negative, too large) is not one; another user's
+    process is. Off POSIX every pid counts as running (``os.kill(pid, 0)`` would end the
+    process on Windows), so a temporary is then never taken for a dead process's."""
+    if os.name != "posix":
+        return True
+    if pid <= 0 or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    except (OverflowError, OSError):  # not a pid at all
+        return False
+    return True

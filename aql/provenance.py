@@ -11,14 +11,13 @@ from __future__ import annotations
 import ast
 import hashlib
 import json
-import os
 import platform
 from functools import lru_cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from .extras import DISTRIBUTION  # aql's name on PyPI, "aql" being taken
-from .paths import PACKAGE_DIR
+from .paths import PACKAGE_DIR, write_atomically
 
 PACKAGES = ("aql", "numpy", "numba", "pandas", "matplotlib", "papermill")
 DOCSTRING_OWNERS = (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)
@@ -119,10 +118,6 @@ def write_sidecar(data_path: str | Path, parameters: dict) -> Path:
         "versions": package_versions(),
         "code_fingerprint": code_fingerprint(),
     }
-    temporary = sidecar.with_name(f".{sidecar.name}.tmp-{os.getpid()}")  # store.temporary_name's
-    try:  # whole or absent, and no temporary file left behind (a full disk, say)
+    with write_atomically(sidecar) as temporary:  # whole or absent, no temporary left behind
         temporary.write_text(json.dumps(record, indent=2, sort_keys=True, default=str) + "\n")
-        os.replace(temporary, sidecar)
-    finally:
-        temporary.unlink(missing_ok=True)
     return sidecar

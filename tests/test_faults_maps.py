@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+import aql.paths
 import aql.world.mapgen as mapgen
 from aql.cli import Terminated, main
 from cli_errors import one_line_error
@@ -246,8 +247,12 @@ def test_an_interrupt_at_any_file_system_call(existing, stop, status, words, tmp
 
 # The functions of aql.world.mapgen that write (not those that make the maps' texts).
 WRITING = {"generate", "write_maps", "<setcomp>", "missing_folders", "_remove_stale_temporaries",
-           "<listcomp>", "_process_alive", "_temporary_name", "_kept_name", "_keep",
-           "_write_atomically", "_drop_kept", "_undo", "_undo_once"}
+           "<listcomp>", "_kept_name", "_keep", "_write_atomically", "_drop_kept", "_undo",
+           "_undo_once"}
+# And those of aql.paths they write with (the one writer of files whole or absent).
+PATHS_FILE = aql.paths.__file__
+PATHS_WRITING = {"temporary_name", "process_alive", "__init__", "__enter__", "__exit__", "place",
+                 "discard"}
 
 
 @pytest.mark.parametrize("existing", [False, True], ids=["new folder", "existing folder"])
@@ -273,7 +278,8 @@ def test_an_interrupt_at_any_line_of_the_writing(existing, tmp_path, capsys):
 
         def tracer(frame, event, arg):
             code = frame.f_code
-            return local if code.co_filename == MAPGEN_FILE and code.co_name in WRITING else None
+            return local if (code.co_filename == MAPGEN_FILE and code.co_name in WRITING) or (
+                code.co_filename == PATHS_FILE and code.co_name in PATHS_WRITING) else None
 
         sys.settrace(tracer)
         try:

@@ -27,8 +27,7 @@ from pathlib import Path
 
 from ..config import ALGORITHMS, DEFAULT_ROOT_SEED, Config
 from ..learners.stopping import deferred_signals, raise_if_signalled
-from ..paths import PAPER_MAP
-from ..runs.store import temporary_name
+from ..paths import PAPER_MAP, write_atomically
 from . import UsageError, load_compiled_loop
 from .progress import ProgressBar
 
@@ -144,7 +143,8 @@ def check_output(out: Path, map_path: Path | None) -> tuple[Path, Path]:
 class TableWriter:
     """The tidy table, written to ``out`` task by task in the sweep's order as the tasks' partitions
     are stored (:meth:`stored`, the engine's callback): the main process writes while the workers
-    compute. Into a temporary file, renamed to ``out`` by :meth:`finish`."""
+    compute. Into a temporary file (:class:`aql.paths.write_atomically`'s), renamed to ``out``
+    by :meth:`finish` or deleted by :meth:`discard`."""
 
     def __init__(self, sweep, out: Path):
         self.sweep, self.out = sweep, out
@@ -153,8 +153,9 @@ class TableWriter:
         self.ready: set[str] = set()
         self.written = 0  # entries of self.order written
         self.rows = 0
-        self.temporary = temporary_name(out)
         self.writer = self.sink = None
+        self.placing = write_atomically(out)
+        self.temporary = self.placing.temporary
 
     def stored(self, key: str) -> None:
         """Task ``key`` is in the store: write every task up to the first one that is not."""
@@ -192,13 +193,13 @@ class TableWriter:
             self._write(point, key)
         self.written = len(self.order)
         self._close()
-        os.replace(self.temporary, self.out)
+        self.placing.place()
         return self.rows
 
     def discard(self) -> None:
         """Close and delete the temporary file (nothing of it is left when the run stops)."""
         self._close()
-        self.temporary.unlink(missing_ok=True)
+        self.placing.discard()
 
     def _close(self) -> None:
         if self.writer is not None:

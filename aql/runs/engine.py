@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..learners.stopping import deferred_signals, record_signal
+from ..paths import write_atomically
 from .spec import Spec, Task, result_code_fingerprint
 from .store import (
     BadPartition,
@@ -45,7 +46,6 @@ from .store import (
     read_partition,
     remove_stale_temporaries,
     remove_temporaries,
-    temporary_name,
     write_json,
     write_partition,
 )
@@ -584,10 +584,9 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
     import pyarrow.parquet as pq
 
     path = Path(path) if path is not None else sweep.root / "runs.parquet"
-    temporary = temporary_name(path)
     writer, rows, schema, pending, pending_rows = None, 0, None, [], 0
 
-    def flush():
+    def flush(temporary):
         nonlocal writer, pending, pending_rows
         table = pa.concat_tables(pending, promote_options="default")
         if writer is None:
@@ -596,7 +595,7 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
                            row_group_size=row_group)
         pending, pending_rows = [], 0
 
-    try:
+    with write_atomically(path) as temporary:
         for _, table in sweep.task_tables():
             table = table.drop_columns([c for c in table.column_names if c.startswith("episode_")])
             # A partition's footer (its task key, seeds, checksums) describes that partition
@@ -606,13 +605,10 @@ def write_runs(sweep: Sweep, path: str | Path | None = None, row_group: int = 10
             pending_rows += table.num_rows
             rows += table.num_rows
             if pending_rows >= row_group:
-                flush()
+                flush(temporary)
         if pending:
-            flush()
+            flush(temporary)
         writer.close()
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
     return path, rows
 
 

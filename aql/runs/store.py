@@ -30,6 +30,10 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+# The writing of a file whole or not at all, shared by every layer; temporary_name is
+# imported from here too (aql.runs.store.temporary_name).
+from ..paths import process_alive, temporary_name, write_atomically  # noqa: F401
+
 KEY_FIELD = b"aql_task_key"
 SEEDS_FIELD = b"aql_seeds"
 CHECKSUM_FIELD = b"aql_column_sha256"
@@ -63,15 +67,14 @@ def write_partition(parts: Path, key: str, seeds, table) -> Path:
     metadata[SEEDS_FIELD] = json.dumps([int(s) for s in seeds]).encode()
     metadata[CHECKSUM_FIELD] = json.dumps(column_checksums(table)).encode()
     table = table.replace_schema_metadata(metadata)
-    temporary = path.with_name(f"{path.name}.tmp-{os.getpid()}-{time.monotonic_ns()}")
-    try:
+    # Its own temporary, as before, not temporary_name's: NAME.tmp-PID-NS, new at every call;
+    # remove_temporaries finds every partition's by '*.parquet.tmp-*'.
+    with write_atomically(path, path.with_name(
+            f"{path.name}.tmp-{os.getpid()}-{time.monotonic_ns()}")) as temporary:
         with open(temporary, "wb") as sink:
             pq.write_table(table, sink, compression="zstd")
             sink.flush()
             os.fsync(sink.fileno())
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
     return path
 
 
@@ -283,12 +286,6 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def temporary_name(path: Path) -> Path:
-    """Where ``path`` is written before it is renamed into place: ``.NAME.tmp-PID`` beside it
-    (:func:`remove_stale_temporaries` knows the pattern)."""
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
-
-
 def remove_stale_temporaries(path: Path) -> int:
     """Delete the temporary files of ``path`` (``.NAME.tmp-PID``) that a process killed outright
     (``kill -9``, a power cut) left behind: those whose process is no longer running. Call it
@@ -301,7 +298,7 @@ def remove_stale_temporaries(path: Path) -> int:
         return 0
     for candidate in candidates:
         pid = candidate.name.rsplit(".tmp-", 1)[1].split("-", 1)[0]
-        if pid.isdigit() and int(pid) != os.getpid() and not _is_running(int(pid)):
+        if pid.isdigit() and int(pid) != os.getpid() and not process_alive(int(pid)):
             candidate.unlink(missing_ok=True)
             removed += 1
     return removed
@@ -311,21 +308,7 @@ def _glob_escape(name: str) -> str:
     return "".join(f"[{c}]" if c in "*?[" else c for c in name)
 
 
-def _is_running(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's process: running
-        return True
-    return True
-
-
 def write_json(path: Path, data) -> None:
     """Write JSON atomically (temporary file, then rename); no temporary file is left if it fails."""
-    temporary = temporary_name(path)
-    try:
+    with write_atomically(path) as temporary:
         temporary.write_text(json.dumps(data, indent=1, sort_keys=True, default=str) + "\n")
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)

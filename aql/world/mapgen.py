@@ -68,6 +68,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import paper
+from ..paths import process_alive, temporary_name, write_atomically
 from .features import distance_into_goal, map_features, shortest_path_length
 from .grid import FAIL, FREE, GOAL, START, GridMap, paper_state, row_label
 
@@ -766,37 +767,16 @@ class CleanupFailed(OSError):
         self.left = left
 
 
-def _temporary_name(path: Path) -> Path:
-    """Where ``path``'s new text is written before it is renamed into place."""
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
-
-
 def _kept_name(path: Path) -> Path:
-    """Where the file ``path`` held before this run is kept until the run is done."""
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}.old")
+    """Where the file ``path`` held before this run is kept until the run is done: its
+    temporary's name (:func:`aql.paths.temporary_name`) plus '.old'."""
+    temporary = temporary_name(path)
+    return temporary.with_name(f"{temporary.name}.old")
 
 
 # '.<name>.tmp' (the name before the pid was part of it), '.<name>.tmp-<pid>' and
 # '.<name>.tmp-<pid>.old'.
 _TEMPORARY = re.compile(r"\.(?P<name>.+)\.tmp(?:-(?P<pid>[0-9]+)(?:\.old)?)?")
-
-
-def _process_alive(pid: int) -> bool:
-    """Whether ``pid`` is a running process other than this one (a temporary with this
-    process's own pid is an earlier process's that had the same pid)."""
-    if os.name != "posix":  # os.kill(pid, 0) would end the process on Windows: keep its files
-        return True
-    if pid <= 0 or pid == os.getpid():
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's process
-        return True
-    except (OverflowError, OSError):  # not a pid at all
-        return False
-    return True
 
 
 def _remove_stale_temporaries(out_dir: Path, names) -> None:
@@ -807,7 +787,7 @@ def _remove_stale_temporaries(out_dir: Path, names) -> None:
         stale = [entry.name for entry in entries
                  if (match := _TEMPORARY.fullmatch(entry.name)) and match["name"] in names
                  and not entry.is_dir(follow_symlinks=False)
-                 and not (match["pid"] and _process_alive(int(match["pid"])))]
+                 and not (match["pid"] and process_alive(int(match["pid"])))]
     for name in stale:
         (out_dir / name).unlink(missing_ok=True)
 
@@ -828,17 +808,13 @@ def _write_atomically(path: Path, text: str) -> None:
     it over ``path``, so that ``path`` is never half-written: it is either what it was or the
     whole new text. The temporary never outlives the call. An OSError while writing it names
     ``path``, the file asked for (the temporary is gone by then)."""
-    temporary = _temporary_name(path)
-    try:
+    with write_atomically(path) as temporary:
         try:
             temporary.write_text(text, encoding="utf-8", newline="\n")
         except OSError as error:
             if error.filename == str(temporary):
                 error.filename = str(path)
             raise
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
 
 
 def _keep(path: Path, kept: Path) -> None:
@@ -876,7 +852,7 @@ def _undo_once(out_dir: Path, made: list[Path], existed: dict[str, bool], kept: 
 
     for name, was_there in existed.items():  # the files the run started on
         path = out_dir / name
-        temporary, old = _temporary_name(path), _kept_name(path)
+        temporary, old = temporary_name(path), _kept_name(path)
         attempt(temporary, lambda: temporary.unlink(missing_ok=True))
         if name in kept:  # put the old file back (a no-op but for the name if not yet replaced)
             def put_back():
