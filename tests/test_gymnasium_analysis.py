@@ -171,13 +171,13 @@ def test_world_label(env_id, kwargs, label):
 
 # --- one run's values ---------------------------------------------------------------------
 
-def test_distance_to_goal_on_cliff_walking_and_frozen_lake():
+def test_intended_distance_to_goal_on_cliff_walking_and_frozen_lake():
     cliff = cliff_walking_world().world
-    distance = g.distance_to_goal(cliff)
+    distance = g.intended_distance_to_goal(cliff)
     assert distance[cliff.start] == 13 == shortest_world_path(cliff)
     assert distance[35] == 1  # above the goal
     lake = frozen_lake_world("8x8").world
-    assert g.distance_to_goal(lake)[lake.start] == 14
+    assert g.intended_distance_to_goal(lake)[lake.start] == 14
 
 
 def test_greedy_values_marks_the_cliff_the_shortest_path_and_the_greedy_move():

@@ -273,38 +273,39 @@ def late_success(runs: pd.DataFrame, window: int = 100) -> pd.Series:
 
 # --- one run's values along its last greedy path -------------------------------------------
 
-def distance_to_goal(world) -> np.ndarray:
-    """Per state: the fewest actions into a goal along each move's first outcome, never through a
-    failure (-1 where no goal can be reached); the exact distance in a deterministic world."""
+def intended_distance_to_goal(world) -> np.ndarray:
+    """Per state: the fewest actions into a goal along each move's first outcome (the intended
+    move), never through a failure (-1 where no goal can be reached); the exact distance in a
+    deterministic world. :func:`aql.world.grid.breadth_first` backwards from the states one
+    action from a goal (at 1)."""
+    from ..world.grid import breadth_first
     from ..world.transitions import INTO_FAIL, INTO_GOAL
 
     n_states = world.valid.shape[0]
-    distance = np.full(n_states, -1, dtype=np.int64)
     kind, next_state = world.kind[:, :, 0], world.next_state[:, :, 0]
-    frontier = {s for s in range(n_states) if (world.valid[s] & (kind[s] == INTO_GOAL)).any()}
-    d = 1
-    while frontier:
-        for s in frontier:
-            distance[s] = d
-        d += 1
-        frontier = {s for s in range(n_states) if distance[s] < 0 and any(
-            world.valid[s, a] and kind[s, a] != INTO_FAIL and distance[next_state[s, a]] == d - 1
-            for a in range(world.valid.shape[1]))}
-    return distance
+    into_goal = np.flatnonzero((world.valid & (kind == INTO_GOAL)).any(axis=1)).tolist()
+    states, actions = np.nonzero(world.valid & (kind != INTO_FAIL))
+    moves_into = [[] for _ in range(n_states)]  # [s]: the states with a move into s
+    for s, s_next in zip(states.tolist(), next_state[states, actions].tolist()):
+        moves_into[s_next].append(s)
+    search = breadth_first(n_states, into_goal, moves_into.__getitem__)
+    distance = np.array(search.distance, dtype=np.int64)
+    return np.where(distance >= 0, distance + 1, -1)
 
 
 def greedy_values(q_normal: np.ndarray, q_fail: np.ndarray, world, path, action_names,
                   greedy_values: str = "total") -> pd.DataFrame:
     """For each distinct state of a greedy ``path`` (in order) and each valid action: QN, QF and
     QT = QN + QF, where the action leads (its first outcome), whether it is a failure, stays put
-    (leads back to its state without failing) or is on a shortest path (:func:`distance_to_goal`
-    one less after it, or into the goal), and which action the greedy run takes there: argmax QT
-    (``greedy_values`` 'total') or QN ('normal'), ties to the lowest number (METHOD.md #10)."""
+    (leads back to its state without failing) or is on a shortest path
+    (:func:`intended_distance_to_goal` one less after it, or into the goal), and which action the
+    greedy run takes there: argmax QT (``greedy_values`` 'total') or QN ('normal'), ties to the
+    lowest number (METHOD.md #10)."""
     if greedy_values not in ("total", "normal"):
         raise ValueError(f"greedy_values must be 'total' or 'normal', got {greedy_values!r}")
     from ..world.transitions import INTO_FAIL, INTO_GOAL
 
-    distance = distance_to_goal(world)
+    distance = intended_distance_to_goal(world)
     rows = []
     for s in dict.fromkeys(int(s) for s in path):
         valid = np.flatnonzero(world.valid[s])
@@ -358,7 +359,7 @@ def _listing(items) -> str:
 
 def verdict(comp: pd.DataFrame, summary: pd.DataFrame, spread: pd.DataFrame, example: dict,
             paper: dict, floor_episode: int, default_reading: str = "default readings"):
-    """The notebook's verdict from its own tables (:class:`aql.analysis.verdicts.Verdict`: the
+    """The notebook's verdict from its own tables (:class:`aql.analysis.facts.Verdict`: the
     text and every number it quotes).
 
     ``comp``: :func:`comparison` with ``label`` (the world's name), ``carries_over``
@@ -371,7 +372,7 @@ def verdict(comp: pd.DataFrame, summary: pd.DataFrame, spread: pd.DataFrame, exa
     the shortest path); ``paper``: :data:`aql.analysis.convergence.PAPER`; ``floor_episode``: the
     first episode with tau = tau_min.
     """
-    from .verdicts import Facts, Verdict
+    from .facts import Facts, Verdict
 
     f = Facts()
     readings = list(dict.fromkeys(comp["reading"]))

@@ -21,7 +21,6 @@ away.
 
 from __future__ import annotations
 
-from collections import deque
 from typing import NamedTuple
 
 import numpy as np
@@ -35,8 +34,12 @@ from .grid import (
     GOAL,
     START,
     GridMap,
+    breadth_first,
+    distance_to_goal,
     paper_state,
+    path_neighbours,
 )
+from .grid import shortest_path_length  # noqa: F401  (the feature of that name is the grid's)
 
 # A wall is a 4-connected group of fail cells with at least this many cells.
 WALL_MIN_CELLS = 4
@@ -59,54 +62,24 @@ def start_index(grid: GridMap) -> int:
     return int(grid.states_of_kind(START)[0])
 
 
-def _breadth_first(grid: GridMap, sources, enter_terminal: bool,
-                   banned_pairs: frozenset = frozenset()) -> np.ndarray:
-    """Fewest moves from any of ``sources`` to each 0-based state (-1: never reached).
-
-    Only cells that are neither F nor G are passed through; a terminal cell is
-    entered (and gets a distance) only if ``enter_terminal``. ``banned_pairs``
-    holds 0-based (state, action) moves that are never taken.
-    """
-    kinds = grid.cells.ravel().tolist()
-    height, width = grid.height, grid.width
-    distance = [-1] * grid.n_states
-    queue = deque()
-    for source in sources:
-        distance[int(source)] = 0
-        queue.append(int(source))
-    while queue:
-        state = queue.popleft()
-        if kinds[state] in (FAIL, GOAL) and distance[state] > 0:
-            continue
-        row, col = divmod(state, width)
-        step = distance[state] + 1
-        moves = ((state + 1, col < width - 1), (state - 1, col > 0),
-                 (state - width, row > 0), (state + width, row < height - 1))  # E, W, S, N
-        for action, (nxt, on_grid) in enumerate(moves):
-            if (not on_grid or distance[nxt] >= 0 or (state, action) in banned_pairs
-                    or (not enter_terminal and kinds[nxt] in (FAIL, GOAL))):
-                continue
-            distance[nxt] = step
-            queue.append(nxt)
-    return np.array(distance, dtype=np.int64)
-
-
 def distance_from_start(grid: GridMap, banned_pairs: frozenset = frozenset()) -> np.ndarray:
     """Fewest actions from S into each 0-based state along a path an episode can take (-1: none).
 
-    Breadth-first from S; a path passes only through cells that are neither
-    F nor G, so a fail or goal cell gets a distance (it can be entered) but
-    nothing beyond it is reached through it. ``banned_pairs`` holds 0-based
+    :func:`~aql.world.grid.breadth_first` from S; a path passes only through
+    cells that are neither F nor G, so a fail or goal cell gets a distance (it
+    can be entered) but nothing beyond it is reached through it. ``banned_pairs`` holds 0-based
     (state, action) pairs the path may never take. The states with a distance
     are those of :func:`aql.world.grid.reachable_states`.
     """
-    return _breadth_first(grid, [start_index(grid)], True, banned_pairs)
+    moves = path_neighbours(grid, True, banned_pairs)
+    search = breadth_first(grid.n_states, [start_index(grid)], moves)
+    return np.array(search.distance, dtype=np.int64)
 
 
 def distance_into_goal(grid: GridMap) -> np.ndarray:
     """Fewest actions from each 0-based state into a goal, entering no fail cell (-1: none;
-    0: a goal); the same numbers as :func:`aql.world.grid.distance_to_goal`, faster."""
-    return _breadth_first(grid, grid.states_of_kind(GOAL), False)
+    0: a goal): :func:`aql.world.grid.distance_to_goal`, under this module's name."""
+    return distance_to_goal(grid)
 
 
 class Distances(NamedTuple):
@@ -161,13 +134,6 @@ def reachable_fail_cells(grid: GridMap, d: Distances | None = None) -> int:
     """How many fail cells an episode can enter: a neighbour of theirs is reachable from S
     through cells that are neither F nor G."""
     return int((reachable(grid, d) & (grid.cells.ravel() == FAIL)).sum())
-
-
-def shortest_path_length(grid: GridMap, d: Distances | None = None) -> int | None:
-    """Fewest actions of a fail-free path from S into the nearest goal, or None if none."""
-    if d is not None:
-        return d.length
-    return _nearest_goal_distance(grid, distance_from_start(grid))
 
 
 def nearest_goals(grid: GridMap, d: Distances | None = None) -> list[int]:
@@ -294,24 +260,18 @@ def fail_next_to_route(grid: GridMap, d: Distances | None = None) -> int:
 
 def fail_components(grid: GridMap) -> list[list[int]]:
     """The 4-connected groups of fail cells, each a sorted list of 0-based states, in order of
-    their first state."""
-    kinds = grid.cells.ravel()
-    seen = np.zeros(grid.n_states, dtype=bool)
+    their first state (one :func:`~aql.world.grid.breadth_first` per group)."""
+    kinds = grid.cells.ravel().tolist()
+
+    def fail_neighbours(state: int) -> list[int]:
+        return [n for n in neighbours(grid, state) if kinds[n] == FAIL]
+
+    seen = [-1] * grid.n_states  # the distances of the searches so far: -1 in no group yet
     components = []
-    for first in grid.states_of_kind(FAIL):
-        first = int(first)
-        if seen[first]:
-            continue
-        seen[first] = True
-        queue, members = deque([first]), []
-        while queue:
-            state = queue.popleft()
-            members.append(state)
-            for n in neighbours(grid, state):
-                if not seen[n] and kinds[n] == FAIL:
-                    seen[n] = True
-                    queue.append(n)
-        components.append(sorted(members))
+    for first in grid.states_of_kind(FAIL).tolist():
+        if seen[first] < 0:
+            search = breadth_first(grid.n_states, [first], fail_neighbours, distance=seen)
+            components.append(sorted(search.order))
     return components
 
 
@@ -395,7 +355,7 @@ def map_features(grid: GridMap) -> dict:
         "free_cells": free_cells(grid),
         "reachable_cells": reachable_cells(grid, d),
         "reachable_fail_cells": reachable_fail_cells(grid, d),
-        "shortest_path_length": shortest_path_length(grid, d),
+        "shortest_path_length": d.length,
         "detour": detour(grid, d),
         "avoiding_path_length": avoiding,
         "avoids_paper_pairs_within_35": avoids_paper_pairs_within_35(grid, avoiding),

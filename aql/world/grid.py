@@ -24,7 +24,7 @@ The arrays the learners run on (transitions, slips) are built from a map by
 
 from __future__ import annotations
 
-from collections import deque
+from collections.abc import Callable, Container, Iterable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -198,36 +198,120 @@ def load_map(path: str | Path | None = None) -> GridMap:
     return parse_map(text, str(path))
 
 
-def shortest_path(grid: GridMap) -> list[int] | None:
-    """A fewest-action path from S to a goal that enters no fail cell (breadth-first).
+# --- breadth-first search -------------------------------------------------------------
 
-    0-based states from S to the goal; ties broken by action order (East,
-    West, South, North). None if no goal is reachable. The search runs over
-    plain Python lists, not numpy scalars: a comparison of numpy scalars can
+class Search(NamedTuple):
+    """What :func:`breadth_first` found; states are 0-based."""
+
+    distance: list[int]
+    """Fewest moves from a source to each state, -1 where the search did not reach it."""
+    parent: dict[int, int]
+    """The state each reached state was first reached from (sources have none)."""
+    order: list[int]
+    """The states this search reached, in the order it reached them, sources first."""
+    reached: int
+    """The target the search stopped at, -1 if it took none out of its queue."""
+
+    def path_to(self, state: int) -> list[int]:
+        """The states from a source to the reached ``state``, along :attr:`parent`."""
+        path = [state]
+        while path[-1] in self.parent:
+            path.append(self.parent[path[-1]])
+        return path[::-1]
+
+
+def breadth_first(n_states: int, sources: Iterable[int], neighbours: Callable[[int], Iterable[int]],
+                  targets: Container[int] = (), distance: list[int] | None = None) -> Search:
+    """Breadth-first search from ``sources`` (all at distance 0) along ``neighbours(state)``.
+
+    The one breadth-first search of the package. A state's parent is the first
+    state to reach it: ties go to the state taken from the queue first and,
+    among one state's neighbours, to the earlier in ``neighbours``' order.
+    Stops when it takes a state of ``targets`` out of the queue. ``distance``
+    (of ``n_states`` states, filled in place) continues an earlier search: the
+    states it reached are not entered again. The loop runs over plain Python
+    lists and ints, not numpy scalars: a comparison of numpy scalars can
     swallow the exception a signal's handler raises (Ctrl-C or SIGTERM during
     the check of a large map would be lost), and lists are faster here too.
     """
+    distance = [-1] * n_states if distance is None else distance
+    parent: dict[int, int] = {}
+    order = []
+    for source in sources:
+        source = int(source)
+        if distance[source] < 0:
+            distance[source] = 0
+            order.append(source)
+    head = 0
+    while head < len(order):
+        state = order[head]
+        head += 1
+        if state in targets:
+            return Search(distance, parent, order, state)
+        step = distance[state] + 1
+        for nxt in neighbours(state):
+            if distance[nxt] < 0:
+                distance[nxt] = step
+                parent[nxt] = state
+                order.append(nxt)
+    return Search(distance, parent, order, -1)
+
+
+def path_neighbours(grid: GridMap, into_terminal: bool = True,
+                    banned_pairs: frozenset = frozenset()) -> Callable[[int], list[int]]:
+    """The ``neighbours`` of :func:`breadth_first` along paths on the map: the 0-based states one
+    move (East, West, South, North, in that order) from a state.
+
+    A path passes only through cells that are neither F nor G. With
+    ``into_terminal`` it may end in one (a fail or goal cell is entered, never
+    left); without, it enters none, and the only terminal cells a search holds
+    are its sources, which are left (the goals, searching backwards from them).
+    ``banned_pairs`` holds 0-based (state, action) moves that are never taken.
+    """
+    kinds = grid.cells.ravel().tolist()  # state = row * width + col
     height, width = grid.height, grid.width
-    cells = grid.cells.ravel().tolist()  # state = row * width + col
-    start = cells.index(START)
-    parent = {start: -1}
-    queue = deque([start])
-    while queue:
-        state = queue.popleft()
-        if cells[state] == GOAL:
-            path = [state]
-            while parent[path[-1]] >= 0:
-                path.append(parent[path[-1]])
-            return path[::-1]
+    last_row, last_col = height - 1, width - 1
+    terminal = (FAIL, GOAL)
+    banned_moves = set()  # (state, the state the banned action leads to)
+    for state, action in banned_pairs:
+        if state in range(grid.n_states) and action in range(N_ACTIONS):  # else it is no move
+            row, col = divmod(int(state), width)
+            d_row, d_col = ACTION_MOVES[int(action)]
+            if 0 <= row + d_row < height and 0 <= col + d_col < width:
+                banned_moves.add((int(state), int(state) + d_row * width + d_col))
+
+    def neighbours(state: int) -> list[int]:
+        if into_terminal and kinds[state] in terminal:
+            return []
         row, col = divmod(state, width)
-        for d_row, d_col in ACTION_MOVES:
-            r, c = row + d_row, col + d_col
-            if 0 <= r < height and 0 <= c < width:
-                nxt = r * width + c
-                if nxt not in parent and cells[nxt] != FAIL:
-                    parent[nxt] = state
-                    queue.append(nxt)
-    return None
+        found = []
+        if col < last_col:
+            found.append(state + 1)
+        if col > 0:
+            found.append(state - 1)
+        if row > 0:
+            found.append(state - width)
+        if row < last_row:
+            found.append(state + width)
+        if not into_terminal:
+            found = [nxt for nxt in found if kinds[nxt] not in terminal]
+        if banned_moves:
+            found = [nxt for nxt in found if (state, nxt) not in banned_moves]
+        return found
+
+    return neighbours
+
+
+def shortest_path(grid: GridMap) -> list[int] | None:
+    """A fewest-action path from S to a goal that enters no fail cell (:func:`breadth_first`).
+
+    0-based states from S to the goal; ties broken by action order (East,
+    West, South, North). None if no goal is reachable.
+    """
+    cells = grid.cells.ravel().tolist()
+    goals = {state for state, kind in enumerate(cells) if kind == GOAL}
+    search = breadth_first(grid.n_states, [cells.index(START)], path_neighbours(grid), goals)
+    return None if search.reached < 0 else search.path_to(search.reached)
 
 
 def shortest_path_length(grid: GridMap) -> int | None:
@@ -239,24 +323,10 @@ def shortest_path_length(grid: GridMap) -> int | None:
 def distance_to_goal(grid: GridMap) -> np.ndarray:
     """Fewest actions from each state into a goal, entering no fail cell (-1: none; 0: a goal).
 
-    One breadth-first search backwards from the goals; 0-based state index.
+    :func:`breadth_first` backwards from the goals; 0-based state index.
     """
-    distance = np.full(grid.n_states, -1, dtype=np.int64)
-    queue = deque()
-    for state in grid.states_of_kind(GOAL):
-        distance[state] = 0
-        queue.append(int(state))
-    while queue:
-        state = queue.popleft()
-        row, col = grid.cell_of(state)
-        for d_row, d_col in ACTION_MOVES:  # a neighbour that moves into this state
-            r, c = row - d_row, col - d_col
-            if 0 <= r < grid.height and 0 <= c < grid.width:
-                neighbour = grid.state_of(r, c)
-                if distance[neighbour] < 0 and grid.cells[r, c] not in (FAIL, GOAL):
-                    distance[neighbour] = distance[state] + 1
-                    queue.append(neighbour)
-    return distance
+    search = breadth_first(grid.n_states, grid.states_of_kind(GOAL), path_neighbours(grid, False))
+    return np.array(search.distance, dtype=np.int64)
 
 
 def wall_cells(grid: GridMap) -> np.ndarray:
@@ -274,17 +344,5 @@ def reachable_states(grid: GridMap) -> np.ndarray:
     The terminal cells themselves are included (they can be entered, not left).
     """
     start = int(grid.states_of_kind(START)[0])
-    seen = np.zeros(grid.n_states, dtype=bool)
-    seen[start] = True
-    queue = deque([start])
-    while queue:
-        state = queue.popleft()
-        if grid.kind(state) in (FAIL, GOAL):
-            continue
-        row, col = grid.cell_of(state)
-        for d_row, d_col in ACTION_MOVES:
-            r, c = row + d_row, col + d_col
-            if 0 <= r < grid.height and 0 <= c < grid.width and not seen[grid.state_of(r, c)]:
-                seen[grid.state_of(r, c)] = True
-                queue.append(grid.state_of(r, c))
-    return seen
+    search = breadth_first(grid.n_states, [start], path_neighbours(grid))
+    return np.array(search.distance) >= 0

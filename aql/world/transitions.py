@@ -40,6 +40,7 @@ from .grid import (
     REWARD_GOAL,
     START,
     GridMap,
+    breadth_first,
 )
 
 PLAIN, INTO_GOAL, INTO_FAIL = 0, 1, 2  # the kind of a transition
@@ -144,24 +145,20 @@ def build_world(grid: GridMap, slip: float = 0.0, slip_model: str = "uniform") -
 
 def shortest_world_path(world: World) -> int:
     """Fewest actions from the start into a goal through transitions of positive probability that
-    are no failures; -1 if there is none (breadth-first over the transition table)."""
-    from collections import deque
+    are no failures; -1 if there is none (:func:`aql.world.grid.breadth_first` over the
+    transition table)."""
+    n = world.valid.shape[0]
+    possible = world.valid[:, :, None] & (  # [s, a, k]: action a exists in s, outcome k too
+        np.arange(world.next_state.shape[2]) < world.n_outcomes[:, :, None])
+    next_state = world.next_state.reshape(n, -1).tolist()
+    plain = (possible & (world.kind == PLAIN)).reshape(n, -1).tolist()
+    into_goal = (possible & (world.kind == INTO_GOAL)).any(axis=(1, 2))  # one action from a goal
 
-    distance = {world.start: 0}
-    queue = deque([world.start])
-    while queue:
-        s = queue.popleft()
-        for a in np.flatnonzero(world.valid[s]):
-            for k in range(world.n_outcomes[s, a]):
-                if world.kind[s, a, k] == INTO_FAIL:
-                    continue
-                if world.kind[s, a, k] == INTO_GOAL:
-                    return distance[s] + 1
-                s_next = int(world.next_state[s, a, k])
-                if s_next not in distance:
-                    distance[s_next] = distance[s] + 1
-                    queue.append(s_next)
-    return -1
+    def plain_moves(s: int) -> list[int]:
+        return [s_next for s_next, ok in zip(next_state[s], plain[s]) if ok]
+
+    search = breadth_first(n, [world.start], plain_moves, set(np.flatnonzero(into_goal).tolist()))
+    return -1 if search.reached < 0 else search.distance[search.reached] + 1
 
 
 @njit(cache=True, error_model="numpy")
