@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from aql.figures.fig5 import pair_summaries
+from aql.analysis.q_values import pair_summaries
 from aql.learners.record import pair_column
 
 PAIR = (394, 1)
@@ -65,7 +65,7 @@ def test_fig5_verdict_compares_every_seed_medians_and_counts_never_as_later():
     """Three pairs: Q(1,1) both converge (300 vs 250: earlier by 50); Q(2,1) Q-learning never, the
     accelerated algorithm 200 (earlier, no margin); Q(3,1) both never (left out). A comparison over the
     converged seeds alone would have Q-learning's Q(2,1) at 100 and call it faster there."""
-    from aql.analysis import verdicts
+    from aql.report import verdicts
     from aql.analysis.convergence import PAPER
 
     nan = float("nan")

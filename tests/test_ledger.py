@@ -12,7 +12,8 @@ import pandas as pd
 import pytest
 
 from aql.analysis import ledger
-from aql.analysis.claims import CLAIMS, NOTEBOOKS
+from aql.analysis.claims import CLAIMS
+from aql.producers import NOTEBOOKS
 from aql.analysis.ledger import (AGREES, DEPENDS, DIFFERS, UNTESTABLE, VERDICTS, MissingDataError,
                                  MissingFactError, Sources)
 from aql.paths import DATA_DIR, SWEEPS_DIR
@@ -122,7 +123,7 @@ def write(folder: Path, tables: dict[str, pd.DataFrame]) -> Path:
 def measured(tmp_path_factory) -> Path:
     """data/claims_measured.csv from a tiny run of this notebook's study (3 seeds)."""
     import aql
-    from aql.analysis.verdicts import Facts
+    from aql.analysis.facts import Facts
     from aql.runs.engine import run_sweep
     from aql.world.transitions import build_world
 

@@ -11,6 +11,7 @@ import pytest
 
 import aql
 from aql.analysis import stochastic as st
+from aql.report import stochastic as report
 from aql.world.grid import EAST, WEST
 from aql.world.transitions import build_world
 
@@ -373,8 +374,8 @@ def test_verdict_counts_by_hand():
                             "slip": [0.1, 0.1, 0.1], "slip_model": ["uniform"] * 3,
                             "late_min": [10.0, -80.0, 0.0], "late_max": [50.0, 100.0, 0.0],
                             "last": [50.0, -80.0, 0.0], "seed": [0, 0, 0]})
-    result = st.verdict(acceleration, convergence, references, oscillation, maps, worlds,
-                        ["default"], [], "default", 20, 100, 500, 0.01, example)
+    result = report.verdict(acceleration, convergence, references, oscillation, maps, worlds,
+                            ["default"], [], "default", 20, 100, 500, 0.01, example)
     facts = dict(zip(result.facts["fact"], result.facts["value"]))
     assert facts["noisy_cells"] == "2"
     assert facts["ceiling_below_threshold"] == "1"  # a at p = 0.1: 0.8 < 0.9
@@ -440,7 +441,7 @@ def test_favoured_verdict_by_hand():
                                  "convergence_median": m}
                                 for s, a, m in ((0.0, "ql", 300.0), (0.0, "aql", 90.0), (0.1, "ql", np.nan),
                                                 (0.1, "aql", 150.0))])
-    lines, facts = st.favoured_verdict(acceleration, convergence, ["p", "q"], worlds, fav, dflt, "p", 0.01)
+    lines, facts = report.favoured_verdict(acceleration, convergence, ["p", "q"], worlds, fav, dflt, "p", 0.01)
     assert facts["favoured|paper_world|noisy_aql"] == 1 and facts["favoured|favoured|noisy_ql"] == 0
     text = "\n\n".join(lines)
     assert "ahead on 1 of 2 maps (p)" in text  # the favoured reading at p = 0
@@ -451,5 +452,5 @@ def test_favoured_verdict_by_hand():
     assert "uniform p = 0.1: +0.200" in text and "Q-learning never, accelerated 150" in text
     # no lead at p = 0: nothing to survive
     lost = acceleration.assign(better=lambda t: np.where((t["map"] == "p") & (t["slip"] == 0.0), "ql", t["better"]))
-    lines, _ = st.favoured_verdict(lost, convergence, ["p", "q"], worlds, fav, dflt, "p", 0.01)
+    lines, _ = report.favoured_verdict(lost, convergence, ["p", "q"], worlds, fav, dflt, "p", 0.01)
     assert "there is no acceleration to survive" in lines[-1]

@@ -69,6 +69,30 @@ def per_seed(episodes: pd.DataFrame, cap: int = 1000, rule: str = "stable") -> p
     return pd.DataFrame(rows)
 
 
+def seed_table(episodes: pd.DataFrame, reading: str, cap: int = 1000) -> pd.DataFrame:
+    """One row per seed of one reading: :func:`per_seed` under the rule 'stable', the rule
+    'first_goal' beside it (METHOD.md #12), and the last training episode that failed (NaN if none)."""
+    table = per_seed(episodes, cap, "stable")
+    first = per_seed(episodes, cap, "first_goal")
+    table.insert(3, "convergence_episode_first_goal", first["convergence_episode"].to_numpy())
+    table.insert(0, "reading", reading)
+    failed = episodes[episodes["outcome"] == "fail"].groupby("seed")["episode"].max()
+    table["last_fail_episode"] = table["seed"].map(failed).astype(float)
+    return table
+
+
+def greedy_quantiles(episodes: pd.DataFrame, variant: str, cap: int = 1000) -> pd.DataFrame:
+    """Per episode, over the seeds: the quartiles of the greedy length (``q1``, ``median``,
+    ``q3``) and the share of greedy runs reaching a goal (a length below ``cap``)."""
+    by = episodes.groupby("episode", sort=True)["greedy_steps"]
+    table = by.quantile([0.25, 0.5, 0.75]).unstack()
+    table.columns = ["q1", "median", "q3"]
+    table["reach_fraction"] = (episodes["greedy_steps"] < cap).groupby(episodes["episode"]).mean()
+    table = table.reset_index()
+    table.insert(0, "variant", variant)
+    return table
+
+
 def headline(seeds: pd.DataFrame, optimum: int = paper.OPTIMAL_PATH,
              episodes: int = paper.EPISODES) -> pd.DataFrame:
     """Per algorithm: the distribution over seeds of the paper's single-run numbers.

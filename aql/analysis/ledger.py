@@ -48,7 +48,8 @@ from typing import Callable, NamedTuple
 import numpy as np
 import pandas as pd
 
-from .claims import CLAIMS, NOTEBOOKS, Claim, claims_table
+from ..producers import NOTEBOOKS, writer_of
+from .claims import CLAIMS, Claim, claims_table
 
 AGREES, DIFFERS, UNTESTABLE, DEPENDS = (
     "agrees", "differs", "not testable here", "depends on an open reading")
@@ -127,37 +128,9 @@ def rules_table() -> pd.DataFrame:
 
 # --- the data files ----------------------------------------------------------------------------
 
-# Which notebook (or command) writes each data file the ledger reads, by the file's name prefix.
-WRITERS = (
-    ("claims", "notebooks/claims.ipynb"),
-    ("table1_2_algorithms", "notebooks/table1_2_algorithms.ipynb"),
-    ("fig1_block_diagram", "notebooks/fig1_block_diagram.ipynb"),
-    ("fig2_traces", "notebooks/fig2_traces.ipynb"),
-    ("fig3_map", "notebooks/fig3_map.ipynb"),
-    ("fig4_learning_curve", "notebooks/fig4_learning_curve.ipynb"),
-    ("fig5_q_values", "notebooks/fig5_q_values.ipynb"),
-    ("fig6_optimal_path", "notebooks/fig6_optimal_path.ipynb"),
-    ("readings", "notebooks/readings.ipynb"),
-    ("map_ensemble", "notebooks/map_ensemble.ipynb"),
-    ("inference", "notebooks/inference.ipynb"),
-    ("paper_world", "notebooks/paper_world.ipynb"),
-    ("statistics", "notebooks/statistics.ipynb"),
-    ("stochastic", "notebooks/stochastic.ipynb"),
-    ("gymnasium_envs", "notebooks/gymnasium_envs.ipynb"),
-    ("benchmark", "benchmarks/speed.py (make benchmark)"),
-    ("cost", "benchmarks/cost.py (make benchmark)"),
-)
-
-
-def writer_of(name: str) -> str:
-    """The notebook or command that writes ``data/<name>.csv``."""
-    best = max((p for p, _ in WRITERS if name == p or name.startswith(p + "_")), key=len, default=None)
-    return dict(WRITERS)[best] if best else "no notebook of this repository"
-
-
 def notebook_of(name: str) -> str:
-    """The notebook (a name of :data:`aql.analysis.claims.NOTEBOOKS`) that writes ``data/<name>.csv``,
-    or "" for a file no notebook writes (the benchmarks')."""
+    """The notebook (a name of :data:`aql.producers.NOTEBOOKS`) that writes ``data/<name>.csv``,
+    or "" for a file no notebook writes (the benchmarks'; :func:`aql.producers.writer_of`)."""
     writer = writer_of(name)
     stem = writer.removeprefix("notebooks/").removesuffix(".ipynb")
     return stem if stem in NOTEBOOKS else ""
@@ -191,7 +164,7 @@ class MissingFactError(KeyError):
 
 
 def parse_value(text):
-    """A fact's value as written by :meth:`aql.analysis.verdicts.Facts.table`: int, float, bool,
+    """A fact's value as written by :meth:`aql.analysis.facts.Facts.table`: int, float, bool,
     None (empty) or the text itself."""
     if text is None or (isinstance(text, float) and math.isnan(text)):
         return None
@@ -678,9 +651,9 @@ def _median_or_never(values, episodes: int) -> float:
 def study_facts(table: pd.DataFrame, c: int, facts=None):
     """The measured numbers of the main study (one row per run with per-episode arrays): per map and
     variant (:data:`VARIANTS`), exploration, failures, their foresight, the blame's writes. Adds to
-    ``facts`` (:class:`aql.analysis.verdicts.Facts`) and returns it."""
+    ``facts`` (:class:`aql.analysis.facts.Facts`) and returns it."""
     from ..learners.equations import trace_length
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     early = rule("early_episodes")
@@ -889,7 +862,7 @@ def table_run_facts(runs: dict, worlds: dict, tau: float, facts=None):
     from ..learners.equations import boltzmann
     from ..learners.protocol import GREEDY_GOAL
     from ..world.transitions import INTO_FAIL
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     only = rule("only_max")
@@ -937,7 +910,7 @@ def schedule_facts(schedules: pd.DataFrame, main: pd.DataFrame, facts=None):
     the final path sit at their fixed point 100 (1 - 0.9^n) / 0.1."""
     from .convergence import converged_path_q_sum
     from .summaries import summarize
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     gap = rule("settled_gap")
@@ -995,7 +968,7 @@ def theorem_facts(sources, config, facts=None, episodes=THEOREM["episodes"], tau
 
     from ..world.transitions import build_world
     from .stochastic import optimal_q
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     tolerance = rule("q_star_tolerance")
@@ -1049,7 +1022,7 @@ def start_facts(start: pd.DataFrame, main: pd.DataFrame, facts=None):
     :func:`start_specs`): runs, converged, median convergence (a run that never converges later than
     any) and runs ending on the shortest path."""
     from .summaries import summarize
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     seeds = int(start["seed"].nunique())
@@ -1075,7 +1048,7 @@ def gamma_facts(world, gammas=GAMMAS, facts=None):
     """Q* of the reconstruction for each discount rate (value iteration to no change): the value of S,
     whose goal lies a whole path ahead, beside the +100 of a goal one move ahead."""
     from .stochastic import optimal_q
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     start = int(world.start)
@@ -1091,7 +1064,7 @@ def on_policy_facts(world, gamma=0.9, taus=(1.0, 20.0), facts=None):
     policy over Q* at each tau (policy evaluation), at S, against Q*(S)."""
     from ..world.transitions import INTO_FAIL, INTO_GOAL
     from .stochastic import optimal_q
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     q_star = optimal_q(world, gamma)
@@ -1127,7 +1100,7 @@ def c_facts(facts=None, sizes=C_SIZES, values=C_VALUES, episodes=C_RUN["episodes
     from ..runs.records import run_row
     from ..world import mapgen
     from .summaries import median_or_never
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     f.add("c_study|episodes", episodes, "c and map size: episodes per run")
@@ -1152,7 +1125,7 @@ def c_facts(facts=None, sizes=C_SIZES, values=C_VALUES, episodes=C_RUN["episodes
 
 def identity_facts(table: pd.DataFrame, facts=None):
     """Both algorithms on the map without fail cells, seed by seed: are the records identical?"""
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     columns = ["train_steps", "final_greedy_steps", "convergence_stable", "pairs_visited", "pairs_updated",
@@ -1183,7 +1156,7 @@ def setup_facts(config, grid, world, record, facts=None):
     from ..learners import equations
     from ..world.grid import ACTION_NAMES, EAST, NORTH, SOUTH, WEST
     from ..world.transitions import INTO_FAIL, INTO_GOAL
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     for name in ("c", "p_min", "p_max", "alpha", "gamma", "tau_max", "tau_min", "episodes", "greedy_cap",
@@ -1242,7 +1215,7 @@ def setup_facts(config, grid, world, record, facts=None):
 def style_facts(styles: dict, facts=None):
     """The line style of each algorithm in Figs. 4 and 5 (``styles``: algorithm -> its
     ``linestyle``, :data:`aql.figures.ALGORITHM_STYLE`), as the paper names them."""
-    from .verdicts import Facts
+    from .facts import Facts
 
     f = facts if facts is not None else Facts()
     for algorithm, style in styles.items():
@@ -2887,8 +2860,8 @@ def theme_verdict(verdicts) -> str:
 
 
 def ledger_verdict(ledger: pd.DataFrame):
-    """The notebook's verdict in words (:class:`aql.analysis.verdicts.Verdict`), from the ledger alone."""
-    from .verdicts import Facts, Verdict
+    """The notebook's verdict in words (:class:`aql.analysis.facts.Verdict`), from the ledger alone."""
+    from .facts import Facts, Verdict
 
     f = Facts()
     n = f.add("claims", len(ledger), "claims of the paper in the ledger")

@@ -10,6 +10,7 @@ under the repository or under ``output_dir`` when a rerun sets it.
 
 from __future__ import annotations
 
+import html
 import math
 import os
 import re
@@ -272,7 +273,7 @@ def markdown(text: str, *, headings: bool = False):
 
 def write_verdict(name: str, verdict, parameters: dict, output_dir: str = ""):
     """Write a notebook's verdict: ``data/<name>_verdict.csv`` (every number it quotes, from
-    :class:`aql.analysis.verdicts.Verdict`'s facts) and ``data/<name>_verdict.md`` (its text, which
+    :class:`aql.analysis.facts.Verdict`'s facts) and ``data/<name>_verdict.md`` (its text, which
     the README quotes); return the text for display (:func:`markdown`)."""
     shown = markdown(verdict.text)
     write_data(f"{name}_verdict", verdict.facts, parameters, output_dir)
@@ -319,7 +320,7 @@ def figure_world(rank: int) -> World:
     """The world of a figure notebook's ``world`` parameter (:class:`World`)."""
     from .. import load_map
     from ..analysis.inference import AQL_FACTORS, consistent_readings
-    from ..analysis.verdicts import describe_reading
+    from ..report.verdicts import describe_reading
     from ..paths import MAPS_DIR, PACKAGE_DIR, PAPER_MAP
 
     if isinstance(rank, bool) or not isinstance(rank, int) or rank < 0:
@@ -358,3 +359,42 @@ def show_whole_tables() -> None:
     pd.set_option("display.max_columns", None)
     pd.set_option("display.width", 200)
     pd.set_option("display.float_format", table_number)
+
+
+def to_html(frame: pd.DataFrame, code_columns=(), headers: dict | None = None,
+            group: tuple = ()) -> str:
+    """A plain HTML table; ``code_columns`` as preformatted code, newlines kept.
+
+    Consecutive rows equal in every column of ``group`` share those cells (rowspan).
+    """
+    headers = headers or {}
+    columns = list(frame.columns)
+    style_cell = "text-align:left; vertical-align:top; padding:3px 6px; border:1px solid #ccc"
+    out = ['<table style="border-collapse:collapse; font-size:12px">', "<thead><tr>"]
+    out += [f'<th style="{style_cell}">{html.escape(headers.get(c, c))}</th>' for c in columns]
+    out.append("</tr></thead><tbody>")
+    values = frame.astype(str).to_numpy()
+    keys = [tuple(row[columns.index(c)] for c in group) for row in values]
+    spans = [1] * len(values)
+    i = 0
+    while group and i < len(values):
+        j = i + 1
+        while j < len(values) and keys[j] == keys[i]:
+            spans[j] = 0
+            j += 1
+        spans[i] = j - i
+        i = j
+    for r, row in enumerate(values):
+        out.append("<tr>")
+        for column, value in zip(columns, row):
+            if column in group and spans[r] == 0:
+                continue
+            rowspan = f' rowspan="{spans[r]}"' if column in group and spans[r] > 1 else ""
+            if column in code_columns and value:
+                body = f'<pre style="margin:0; font-size:11px">{html.escape(value)}</pre>'
+            else:
+                body = re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(value)).replace("\n", "<br>")
+            out.append(f'<td style="{style_cell}"{rowspan}>{body}</td>')
+        out.append("</tr>")
+    out.append("</tbody></table>")
+    return "\n".join(out)

@@ -1,4 +1,4 @@
-"""The verdict of each notebook, built from its own numbers: one function per notebook.
+"""The verdict of each figure's notebook, built from its own numbers: one function per notebook.
 
 A notebook ends with a verdict: what agrees with the paper, what does not,
 said plainly. Each function here takes what its notebook computed and
@@ -13,70 +13,14 @@ No number of the paper's is typed in here: they come from
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 
 from ..config import Config
+from ..analysis.facts import Facts, Verdict, _cell
 
 DEFAULTS = Config()  # METHOD.md's default readings
-
-
-class Verdict(NamedTuple):
-    text: str
-    facts: pd.DataFrame
-
-
-def _plain(value):
-    """A numpy scalar as the Python value it holds; other values as they are."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if value is pd.NA:
-        return None
-    return value
-
-
-def _cell(value) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-class Facts:
-    """The values a verdict quotes, each under a key with what it means.
-
-    ``facts.add(key, value, meaning)`` records a value and returns it; the verdict's text uses
-    only values so recorded; :meth:`table` is what the notebook writes to data/.
-    """
-
-    def __init__(self):
-        self._rows: list[dict] = []
-        self._values: dict = {}
-
-    def add(self, key: str, value, meaning: str):
-        if key in self._values:
-            raise KeyError(f"fact {key!r} recorded twice")
-        value = _plain(value)
-        self._values[key] = value
-        self._rows.append({"fact": key, "value": value, "meaning": meaning})
-        return value
-
-    def __getitem__(self, key: str):
-        return self._values[key]
-
-    def __contains__(self, key: str) -> bool:
-        return key in self._values
-
-    def once(self, key: str, value, meaning: str):
-        """:meth:`add`, or the value already recorded under ``key``."""
-        return self._values[key] if key in self._values else self.add(key, value, meaning)
-
-    def table(self) -> pd.DataFrame:
-        return pd.DataFrame([{**row, "value": _cell(row["value"])} for row in self._rows],
-                            columns=["fact", "value", "meaning"])
 
 
 def _nan(x) -> bool:
@@ -104,9 +48,9 @@ def _listing(items) -> str:
 
 def fig3_map(checks: pd.DataFrame, avoidance: pd.DataFrame, enterable: list[int], goals: list[int],
              n_fail: int, reconstruction: bool, map_name: str, paper_ql_length: int) -> Verdict:
-    """The map against the text's constraints (``checks``, :func:`aql.figures.fig3.map_checks`),
-    what its choices decide (``avoidance``, :func:`aql.figures.fig3.paper_pair_avoidance`;
-    ``enterable`` of ``goals``, :func:`aql.figures.fig3.enterable_goal_states`), and what
+    """The map against the text's constraints (``checks``, :func:`aql.analysis.map_checks.map_checks`),
+    what its choices decide (``avoidance``, :func:`aql.analysis.map_checks.paper_pair_avoidance`;
+    ``enterable`` of ``goals``, :func:`aql.analysis.map_checks.enterable_goal_states`), and what
     cannot be checked. ``paper_ql_length``: the length of the paper's Q-learning path (35)."""
     f = Facts()
     records = checks.to_dict("records")
@@ -464,7 +408,7 @@ def describe_reading(row) -> str:
 
 
 def describe_end(path: pd.DataFrame, end: str) -> str:
-    """How a greedy run of :func:`aql.figures.fig6.path_table` ended, in words."""
+    """How a greedy run of :func:`aql.analysis.greedy_paths.path_table` ended, in words."""
     if end == "goal":
         return f"reaches goal {path['next_state'].iloc[-1]} in {len(path)} actions"
     if end == "fail":
@@ -500,7 +444,7 @@ def in_world(verdict: Verdict, world, world_row: str) -> Verdict:
 def fig6_optimal_path(runs: list[dict], context: pd.DataFrame, shortest: int, seed: int, paper: dict,
                       names: dict) -> Verdict:
     """Per run (dicts with ``name``, ``algorithm``, ``q_normal_on_fail``, ``path`` and ``end`` of
-    :func:`aql.figures.fig6.path_table`, ``facts`` of :func:`aql.figures.fig6.failure_facts`,
+    :func:`aql.analysis.greedy_paths.path_table`, ``facts`` of :func:`aql.analysis.greedy_paths.failure_facts`,
     ``config``): how long its final greedy path is, whether its values have settled (agree with
     goal_reward * gamma**k along the path) and converged (agree with the optimal values), or why
     it has no path; then the ``context`` over seeds. ``names``: the algorithms' names
@@ -612,7 +556,7 @@ def fig2_traces(runs: dict, blame: pd.DataFrame, n_checked: int, context: pd.Dat
     """The blame of the windows drawn against eqs. (4)-(5), then per reading (``runs``: flag ->
     dict with ``seed``, ``why`` (how that seed was chosen), ``outcomes``, ``episodes``, ``n``,
     ``mismatches``, ``best_n``, ``best_mismatches``, ``walls`` of
-    :func:`aql.figures.fig2.wall_summary` and ``config``) whether a window like the paper's
+    :func:`aql.analysis.traces.wall_summary` and ``config``) whether a window like the paper's
     exists, and the ``context`` over seeds. ``wall_rows`` are 0-based (named 1-based);
     ``n_given`` is the parameter n (0: chosen by the rule); ``pattern`` the paper's window."""
     from ..world.grid import row_label
@@ -971,9 +915,9 @@ def table1_2_algorithms(algorithm: pd.DataFrame, ql_max_p_fail: float, ql_ok: bo
                         eq5: pd.DataFrame, eq5_gap: float, check: pd.DataFrame, seed: int,
                         check_episodes: int, ratio_gap: float, q_after_fail: float, tau_cross: float,
                         episode_cross: int, config) -> Verdict:
-    """The code against Tables I and II (``algorithm``, :func:`aql.figures.tables.algorithm_table`),
+    """The code against Tables I and II (``algorithm``, :func:`aql.analysis.algorithm_tables.algorithm_table`),
     eqs. (4) and (5) worked out (``eq4``, ``eq5``) and checked in runs (``check``,
-    :func:`aql.figures.tables.check_blame` of the notebook's runs), and what eq. (2) does to (3)."""
+    :func:`aql.analysis.algorithm_tables.check_blame` of the notebook's runs), and what eq. (2) does to (3)."""
     f = Facts()
     c, p_min, p_max = config.c, config.p_min, config.p_max
     lines_1 = f.add("table_I_lines", int((algorithm["table_I"] != "").sum()), "lines of Table I")
