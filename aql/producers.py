@@ -39,7 +39,7 @@ _STUDIES = (
     Producer("inference"),
     Producer("paper_world", reads=("inference",)),  # the consistent cells it saves (aql/maps/consistent)
     Producer("statistics", reads=("readings", "inference")),  # the factorial's cells, the saved cells
-    Producer("stochastic"),
+    Producer("stochastic", reads=("inference",)),  # the consistent cells (its favoured reading)
     Producer("gymnasium_envs"),
 )
 _BEFORE_CLAIMS = tuple(Producer(name) for name in FIGURES) + _STUDIES

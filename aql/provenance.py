@@ -4,6 +4,8 @@ written beside it as JSON.
 The fingerprint is of what the code does, not of how it is written down: a module counts by its
 syntax tree without docstrings (comments never reach the tree), so an edit of prose alone leaves
 every sidecar and every stored run as it was, while any change to what a line computes moves it.
+(The tables that quote the code's own lines, Tables I and II's and Fig. 1's, do change when an
+edit moves those lines: what they show is where the code is.)
 """
 
 from __future__ import annotations
@@ -20,7 +22,6 @@ from .extras import DISTRIBUTION  # aql's name on PyPI, "aql" being taken
 from .paths import PACKAGE_DIR, write_atomically
 
 PACKAGES = ("aql", "numpy", "numba", "pandas", "matplotlib", "papermill")
-DOCSTRING_OWNERS = (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)
 
 
 def package_versions() -> dict[str, str]:
@@ -35,38 +36,54 @@ def package_versions() -> dict[str, str]:
 
 
 def code_of(text: str) -> str:
-    """A module's code without its prose: the syntax tree, every docstring dropped, dumped
-    without line numbers (so comments, blank lines and docstrings do not count)."""
-    tree = ast.parse(text)
-    for node in ast.walk(tree):
-        if isinstance(node, DOCSTRING_OWNERS) and node.body and _is_docstring(node.body[0]):
-            node.body = node.body[1:] or [ast.Pass()]
-    return ast.dump(tree)
+    """A module's code without its prose: its syntax tree written out by :func:`_written`, which
+    drops every statement that is a bare string (a docstring, wherever it stands), and knows
+    nothing of line numbers or comments, which the tree does not hold."""
+    return _written(ast.parse(text))
+
+
+def _written(node) -> str:
+    """A syntax tree as text, the same on every Python that parses it alike: each node's type
+    and its fields by name, leaving out the empty and None ones (which Python 3.12 and 3.13 add
+    or drop from ``ast.dump``'s text), and statements that do nothing (a bare string, ``pass``)."""
+    if isinstance(node, ast.AST):
+        fields = []
+        for name in node._fields:
+            value = getattr(node, name, None)
+            if isinstance(value, list):
+                value = [v for v in value if not (_is_docstring(v) or isinstance(v, ast.Pass))]
+            if value is None or value == []:
+                continue
+            fields.append(f"{name}={_written(value)}")
+        return f"{type(node).__name__}({', '.join(fields)})"
+    if isinstance(node, list):
+        return "[" + ", ".join(_written(v) for v in node) + "]"
+    return repr(node)
 
 
 def _is_docstring(statement) -> bool:
+    """A statement that is a string alone: it computes nothing (a docstring or an attribute's)."""
     return (isinstance(statement, ast.Expr) and isinstance(statement.value, ast.Constant)
             and isinstance(statement.value.value, str))
 
 
 def source_fingerprint(names) -> str:
-    """The sha256 of the named files of the package (paths relative to it, ``learners/protocol.py``):
-    each one's path and, for a module, :func:`code_of` its text; any other file's bytes."""
+    """The sha256 of the named modules of the package (paths relative to it,
+    ``learners/protocol.py``): each one's path and :func:`code_of` its text."""
     digest = hashlib.sha256()
     for name in names:
-        path = PACKAGE_DIR / name
-        data = code_of(path.read_text(encoding="utf-8")).encode() if path.suffix == ".py" \
-            else path.read_bytes()
+        data = code_of((PACKAGE_DIR / name).read_text(encoding="utf-8")).encode()
         for part in (name.encode(), data):
             digest.update(len(part).to_bytes(8, "little") + part)
     return digest.hexdigest()
 
 
 def package_files() -> list[str]:
-    """Every module and map of the package, sorted (the notebooks are their own files)."""
-    files = [p for p in PACKAGE_DIR.rglob("*") if p.is_file() and "__pycache__" not in p.parts
-             and "_notebooks" not in p.parts and (p.suffix == ".py" or "maps" in p.parts)]
-    return sorted(p.relative_to(PACKAGE_DIR).as_posix() for p in files)
+    """Every module of the package, sorted. Its maps are inputs, not code (a run's key holds its
+    map's text; the inference notebook rewrites ``maps/consistent/``), and its notebooks are
+    their own files."""
+    names = (p.relative_to(PACKAGE_DIR) for p in PACKAGE_DIR.rglob("*.py"))
+    return sorted(n.as_posix() for n in names if not {"__pycache__", "_notebooks"} & set(n.parts))
 
 
 @lru_cache(maxsize=1)

@@ -85,9 +85,10 @@ def test_a_signal_at_any_moment_ends_cleanly_and_a_rerun_gives_the_same_table(
     out = tmp_path / "r.csv"
     argv = aql_command(*run_args(out, *extra))
     code, err, seconds = signalled(argv, sig, delay, tmp_path)
-    if code == 0 and seconds is not None:  # the signal came once the command had finished
-        assert err.strip().splitlines() == [f"aql: {signal.Signals(sig).name} came after the "
-                                            "command had finished; its output is complete"], err
+    if code == 0 and seconds is not None:  # the signal came once the command had finished: named,
+        # or, once the process had set it to be ignored as it exits, nothing at all
+        assert err.strip().splitlines() in ([f"aql: {signal.Signals(sig).name} came after the "
+                                             "command had finished; its output is complete"], []), err
         assert out.read_bytes() == reference
     elif seconds is not None:  # the signal came while it ran
         lines = err.strip().splitlines()

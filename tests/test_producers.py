@@ -58,7 +58,11 @@ def code_of_notebook(name: str) -> str:
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
 def test_a_notebook_reads_only_what_the_registry_says(name):
-    """Every data/<file> its code names is its own or a producer's it lists as read."""
+    """Every data/<file> its code names is its own or a producer's it lists as read; the consistent
+    cells the inference saves under aql/maps/consistent/ are the inference's."""
     named = set(re.findall(r"data/([a-z0-9_]+)\.(?:csv|parquet|json|md)", code_of_notebook(name)))
     producers = {p.name for p in PRODUCERS if p.writer in {writer_of(f) for f in named}}
-    assert producers <= set(BY_NAME[name].reads) | {name}, named
+    code = code_of_notebook(name)
+    if "consistent_readings(" in code or 'MAPS_DIR / "consistent"' in code:  # the cells inference saves
+        producers.add("inference")
+    assert producers <= set(BY_NAME[name].reads) | {name}, (named, producers)

@@ -108,8 +108,30 @@ class C:
 def test_prose_does_not_count():
     prose = (MODULE.replace('"""A module."""', '"""Another module, longer,\n\nover lines."""')
              .replace("# one", "# the first").replace('"""Twice a."""', "# twice a")
-             .replace("\n\n\ndef f", "\n\n\n\ndef f"))
+             .replace("\n\n\ndef f", "\n\n\n\ndef f")
+             .replace("X = 1  # one", 'X = 1\n"""What X is (an attribute\'s docstring)."""')
+             .replace('        """Only a docstring."""', "        pass"))
     assert prose != MODULE and code_of(prose) == code_of(MODULE)
+
+
+def test_the_written_tree_leaves_out_what_python_versions_differ_on():
+    """Python 3.12 adds ``type_params=[]`` to ``ast.dump``, 3.13 drops empty fields: neither
+    reaches the text."""
+    text = code_of(MODULE)
+    assert "type_params" not in text and "=[]" not in text and "=None" not in text
+    assert text.startswith("Module(body=[Assign(targets=[Name(id='X', ctx=Store())], value=Constant(value=1))")
+
+
+def test_the_package_files_do_not_depend_on_where_the_checkout_is(tmp_path, monkeypatch):
+    import shutil
+
+    copy = tmp_path / "_notebooks" / "maps" / "aql"  # folders named as the ones left out
+    shutil.copytree(aql.provenance.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__", "_notebooks"))
+    (copy / "maps" / "notes.swp").write_text("an editor's file")
+    here = aql.provenance.package_files()
+    monkeypatch.setattr(aql.provenance, "PACKAGE_DIR", copy)
+    assert aql.provenance.package_files() == here
+    assert all(name.endswith(".py") for name in here) and "learners/protocol.py" in here
 
 
 @pytest.mark.parametrize("change", [("X = 1", "X = 2"), ("2 * a", "a * 2"), ("def g(self)", "def h(self)"),

@@ -118,6 +118,9 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGINT, _interrupt)
     try:
         return _main(argv, finishing=argv is None)
+    except KeyboardInterrupt as stop:  # a signal while an error or an interruption was being reported
+        signal_handled()
+        return 143 if getattr(stop, "signal_name", "") == "SIGTERM" else 130
     finally:
         if argv is None:  # the process exits next, with the command's own code
             for name in LATE:

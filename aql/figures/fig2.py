@@ -44,7 +44,7 @@ def plot_traces(panels: Sequence[dict], shown: int = 12, p_min: float = 0.1, p_m
     """The traces of episodes n-3 .. n+1, one row of state-action pairs per episode.
 
     ``panels``: one dict per recorded run with ``title`` (str), ``episodes``
-    (from :func:`window_episodes`) and ``trace`` (the run's ``record.trace``).
+    (from :func:`aql.analysis.traces.window_episodes`) and ``trace`` (the run's ``record.trace``).
     Each row shows the last ``shown`` pairs (state over action), right-aligned,
     and the state the episode ended in; pairs blamed by eq. (5) are filled by their pF.
     """

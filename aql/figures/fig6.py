@@ -33,8 +33,8 @@ def plot_optimal_path(grid: GridMap, panels: Sequence[dict], draw_steps: int = 6
     """One map per run: faint max-QT heat map and greedy arrows, the greedy path with QN per action.
 
     ``panels``: dicts with ``title``, ``algorithm`` ('ql' or 'aql', for the
-    line style), ``values`` (from :func:`value_map`), ``path`` and ``end``
-    (from :func:`path_table`) and ``note`` (a line under the map). A path
+    line style), ``values`` (from :func:`aql.analysis.greedy_paths.value_map`), ``path`` and ``end``
+    (from :func:`aql.analysis.greedy_paths.path_table`) and ``note`` (a line under the map). A path
     that does not reach a goal is drawn for its first ``draw_steps`` actions.
     ``rule`` names the greedy rule in the subtitle (:func:`greedy_rule`); ``world`` the map, when it
     is not our reconstruction (a drawn world, named in the title).

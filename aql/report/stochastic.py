@@ -34,7 +34,7 @@ def favoured_verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame
                      reading: str, default: str, paper_map: str, margin: float = 0.0):
     """The verdict's part on the reading the inference favours (``reading``), from the study
     ``data/sweeps/stochastic_favoured.yaml``: where the accelerated algorithm under it is ahead of
-    Q-learning on the same seeds (:func:`acceleration`'s ``better``), against the accelerated
+    Q-learning on the same seeds (:func:`aql.analysis.stochastic.acceleration`'s ``better``), against the accelerated
     algorithm under ``default``; and the same in the paper's most probable world, ``paper_map``
     under ``reading``. Returns (paragraphs, :class:`aql.analysis.facts.Facts`)."""
     f = Facts()

@@ -140,7 +140,7 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
                   q_init: float, tolerance: float, shortest: int, paper: dict,
                   map_label: str = "our reconstruction") -> Verdict:
     """Which pairs are never updated, what the values converge to and which algorithm gets there
-    first. ``never``: the summaries of :func:`aql.figures.fig5.pair_summaries` (variants 'ql',
+    first. ``never``: the summaries of :func:`aql.analysis.q_values.pair_summaries` (variants 'ql',
     'aql' and optionally 'aql_qnof'); ``pairs``: the pair table of the notebook (``pair``,
     ``optimal``, ``avoiding_path_length``; ``shortest`` the shortest path's length); ``frames``:
     each variant's per-episode runs;

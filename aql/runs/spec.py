@@ -485,11 +485,12 @@ def _config_fields(config: Config) -> dict:
 _CONFIG_NAMES = tuple(Config.names())
 
 
-# The modules whose code decides what a task computes: a change to what any computes (not to its
-# docstrings or comments, aql.provenance.code_of) starts new partitions.
+# The modules whose code decides what a task computes and what its partition holds (the world a
+# Gymnasium id builds, the runner, the row, the Arrow columns): a change to what any computes (not
+# to its docstrings or comments, aql.provenance.code_of) starts new partitions.
 RESULT_MODULES = ("paper", "config", "learners/equations", "learners/protocol", "learners/record",
-                  "learners/convergence", "world/transitions", "world/grid", "runs/experiment",
-                  "runs/records")
+                  "learners/convergence", "world/grid", "world/transitions", "world/external",
+                  "runs/experiment", "runs/records", "runs/arrow", "runs/spec", "runs/engine")
 
 
 @lru_cache(maxsize=1)
