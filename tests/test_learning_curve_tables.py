@@ -12,7 +12,7 @@ import pytest
 from aql.analysis.convergence import greedy_quantiles, seed_table
 from aql.analysis.mechanism import fail_value_mechanism
 from aql.config import Config
-from aql.report.formatting import median_iqr, never_or_integer
+from aql.report.formatting import listing, median_iqr, never_or_integer, plural
 
 NAN = float("nan")
 CAP = 10
@@ -90,3 +90,15 @@ def test_the_mechanism_follows_the_config():
     assert m["q_fail_floor"] == pytest.approx(2.0 * math.log(0.5))
     # 100 * 0.5**k * 0.75 < 1.386 from k = 6 (1.17), not 5 (2.34)
     assert m["k_detour"] == 6
+
+
+@pytest.mark.parametrize("n,word,given,text", [(1, "map", None, "1 map"), (0, "map", None, "0 maps"),
+                                               (3, "cell", None, "3 cells"), (2, "this", "these", "2 these")])
+def test_plural(n, word, given, text):
+    assert plural(n, word, given) == text
+
+
+@pytest.mark.parametrize("items,text", [([], "none"), (["a"], "a"), (["a", "b"], "a and b"),
+                                        (("a", "b", "c"), "a, b and c"), ([394, 191], "394 and 191")])
+def test_listing(items, text):
+    assert listing(items) == text

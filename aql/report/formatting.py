@@ -18,3 +18,16 @@ def median_iqr(row, quantity: str) -> str:
     if quantity == "convergence":
         return f"{never_or_integer(m)} [{never_or_integer(q1)}–{never_or_integer(q3)}]"
     return "—" if pd.isna(m) else f"{m:.0f} [{q1:.0f}–{q3:.0f}]"
+
+
+def plural(n: int, word: str, plural_form: str | None = None) -> str:
+    """"1 map", "3 maps": ``n`` and the word, in the plural (``word`` + "s" unless given) but for 1."""
+    return f"{n} {word if n == 1 else (plural_form or word + 's')}"
+
+
+def listing(items) -> str:
+    """"a", "a and b", "a, b and c"; "none" for no item."""
+    items = [str(i) for i in items]
+    if not items:
+        return "none"
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]

@@ -9,21 +9,11 @@ import pandas as pd
 
 from ..analysis.facts import Facts, Verdict
 from ..analysis.stochastic import IN_USE, NEVER_REACHES, smoothed_sd, trend
+from .formatting import listing, plural
 
 
 def _world_text(slip: float, model: str) -> str:
     return "p = 0" if slip == 0.0 else f"{model} p = {slip:g}"
-
-
-def _names(items) -> str:
-    items = list(items)
-    if not items:
-        return "none"
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
-
-
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def _key(text: str) -> str:
@@ -46,7 +36,7 @@ def favoured_verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame
         a = acceleration_table[acceleration_table["reading"] == name]
         det, rest = a[a["slip"] == 0.0], a[a["slip"] > 0.0]
         counts[k] = {
-            "p0_aql": f.add(f"favoured|{k}|p0_aql_maps", _names(det[det["better"] == "aql"]["map"].tolist()),
+            "p0_aql": f.add(f"favoured|{k}|p0_aql_maps", listing(det[det["better"] == "aql"]["map"].tolist()),
                             f"{name}: maps where aql is ahead at p = 0"),
             "p0_aql_n": f.add(f"favoured|{k}|p0_aql_count", int((det["better"] == "aql").sum()),
                               f"{name}: how many"),
@@ -138,7 +128,7 @@ def verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, referen
     f.add("q_star_never_limit", NEVER_REACHES, "the limit of q_star_never")
     rec = references[(references["map"] == maps[0]) & (references["slip"] > 0.0)]
     rec_fails = rec[rec["q_star_success"] < NEVER_REACHES]
-    f.add("q_star_never_reconstruction", _names([_world_text(p, m) for p, m in
+    f.add("q_star_never_reconstruction", listing([_world_text(p, m) for p, m in
                                                  zip(rec_fails["slip"], rec_fails["slip_model"])]),
           f"worlds of {maps[0]} where the greedy policy over Q* reaches a goal with probability below the limit")
     f.add("best_success_reconstruction_min", round(float(rec["best_success"].min()), 3),
@@ -163,9 +153,9 @@ def verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, referen
         ahead_maps = det[det["better"] == "aql"]["map"].tolist()
         behind_maps = det[det["better"] == "ql"]["map"].tolist()
         f.add(f"{k}_p0_aql_maps", len(ahead_maps), f"{reading}: maps where aql is ahead at p = 0")
-        f.add(f"{k}_p0_aql_map_names", _names(ahead_maps), f"{reading}: those maps")
+        f.add(f"{k}_p0_aql_map_names", listing(ahead_maps), f"{reading}: those maps")
         f.add(f"{k}_p0_ql_maps", len(behind_maps), f"{reading}: maps where ql is ahead at p = 0")
-        f.add(f"{k}_p0_ql_map_names", _names(behind_maps), f"{reading}: those maps")
+        f.add(f"{k}_p0_ql_map_names", listing(behind_maps), f"{reading}: those maps")
         rest = a[a["slip"] > 0.0]
         ahead = f.add(f"{k}_noisy_aql", int((rest["better"] == "aql").sum()),
                       f"{reading}: noisy cells where aql is ahead")
@@ -234,7 +224,7 @@ def verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, referen
                  f"there. Runs converging by #21 (share at or above {threshold:g} to the end), "
                  f"mean over the noisy cells: Q-learning {share['ql']:.3f}, accelerated {share['aql']:.3f}")
         n_both = f[f"{k}_both_converge"]
-        text += (f"; in the {_plural(n_both, 'noisy cell')} where the median run of both converges, the "
+        text += (f"; in the {plural(n_both, 'noisy cell')} where the median run of both converges, the "
                  f"accelerated algorithm's median convergence episode is the earlier in "
                  f"{f[f'{k}_both_converge_aql_earlier']}." if n_both else
                  "; in no noisy cell does the median run of both converge.")
@@ -286,7 +276,7 @@ def verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, referen
     spread = o_ql[o_ql["slip"] > 0.0].drop_duplicates(["map", "slip", "slip_model"])
     scattered = spread[spread["p_fail"] > 0.0]
     f.add("scatter_cells", len(scattered), "noisy cells where the move (394,1) can slip into a fail state")
-    f.add("scatter_cell_maps", _names(list(dict.fromkeys(scattered["map"]))), "their maps")
+    f.add("scatter_cell_maps", listing(list(dict.fromkeys(scattered["map"]))), "their maps")
     f.add("target_sd_scattered", span(scattered["target_sd"]), "spread of the target in those cells")
     f.add("target_sd_others", span(spread[spread["p_fail"] == 0.0]["target_sd"]),
           "spread of the target in the other noisy cells")
@@ -305,7 +295,7 @@ def verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, referen
         f.add(f"{algorithm}_q_cells_scattered", len(hot), f"{algorithm}: of those, cells where the "
               "move can slip into a fail state")
         f.add(f"{algorithm}_q_cells_scattered_names",
-              _names([f"{g['map'].iloc[0]} {_world_text(g['slip'].iloc[0], g['slip_model'].iloc[0])}" for g in hot]),
+              listing([f"{g['map'].iloc[0]} {_world_text(g['slip'].iloc[0], g['slip_model'].iloc[0])}" for g in hot]),
               f"{algorithm}: those cells")
         for measure in ("step", "sd"):
             f.add(f"{algorithm}_{measure}_rises", count(q_cells, measure),
@@ -378,7 +368,7 @@ def verdict(acceleration_table: pd.DataFrame, convergence: pd.DataFrame, referen
         f"spread x sqrt(alpha / (2 - alpha)), from {f[f'sd_expected_alpha_{lo:g}']:.1f} at alpha {lo:g} "
         f"to {f[f'sd_expected_alpha_{hi:g}']:.1f} at {hi:g} for the smallest of those spreads. Measured, "
         f"where Q-learning takes the pair in at least {IN_USE:g} of the late episodes at every alpha and "
-        f"its move can slip into a fail state ({_plural(n_hot, 'cell')}: {f['ql_q_cells_scattered_names']}), the "
+        f"its move can slip into a fail state ({plural(n_hot, 'cell')}: {f['ql_q_cells_scattered_names']}), the "
         f"size of a change of QN(394,1) rises with alpha in {f['ql_step_rises_scattered']} "
         f"({f[f'ql_step_alpha_{lo:g}_scattered']} at alpha {lo:g}, {f[f'ql_step_alpha_{hi:g}_scattered']} at "
         f"{hi:g}) and its late standard deviation in {f['ql_sd_rises_scattered']} "

@@ -19,6 +19,7 @@ import pandas as pd
 
 from ..config import Config
 from ..analysis.facts import Facts, Verdict, _cell
+from .formatting import listing, plural
 
 DEFAULTS = Config()  # METHOD.md's default readings
 
@@ -29,19 +30,6 @@ def _nan(x) -> bool:
 
 def _f0(x) -> str:
     return "-" if _nan(x) else f"{x:.0f}"
-
-
-def _plural(n: int, word: str, plural: str | None = None) -> str:
-    return f"{n} {word if n == 1 else (plural or word + 's')}"
-
-
-def _listing(items) -> str:
-    items = list(items)
-    if not items:
-        return "none"
-    if len(items) == 1:
-        return str(items[0])
-    return ", ".join(str(i) for i in items[:-1]) + " and " + str(items[-1])
 
 
 # --- Fig. 3: the map ----------------------------------------------------------------
@@ -97,7 +85,7 @@ def fig3_map(checks: pd.DataFrame, avoidance: pd.DataFrame, enterable: list[int]
     forced_pairs = never + [p for p, _ in forced]
     parts = []
     if never:
-        parts.append(f"no fail-free path from S into a goal avoids {_listing(never)}, so every training "
+        parts.append(f"no fail-free path from S into a goal avoids {listing(never)}, so every training "
                      f"episode that reaches a goal takes {'it' if len(never) == 1 else 'them'}")
     if forced:
         paper_length = f.add("paper_ql_path_length", paper_ql_length,
@@ -108,7 +96,7 @@ def fig3_map(checks: pd.DataFrame, avoidance: pd.DataFrame, enterable: list[int]
                      + (f", so a final greedy path as short as the paper's Q-learning's {paper_length} "
                         "actions takes it" if paper_length < length else ""))
     if free:
-        parts.append(f"{_listing(free)} can be avoided at no cost (a {shortest}-action path avoids "
+        parts.append(f"{listing(free)} can be avoided at no cost (a {shortest}-action path avoids "
                      f"{'it' if len(free) == 1 else 'each'})")
     text = "**What our choices decide.** The text fixes none of the walls, their gaps or the goals' extent"
     if parts:
@@ -119,7 +107,7 @@ def fig3_map(checks: pd.DataFrame, avoidance: pd.DataFrame, enterable: list[int]
     text += (f"Only {n_enterable} of the {f['goals']} goals ({f['enterable_goal_states']}) can be "
              "entered. " if n_enterable < f["goals"] else f"All {f['goals']} goals can be entered. ")
     if forced_pairs:
-        text += (f"So where Fig. 5 finds Q-learning updating {_listing(forced_pairs)}, the opposite of the "
+        text += (f"So where Fig. 5 finds Q-learning updating {listing(forced_pairs)}, the opposite of the "
                  "paper's \"never visited\", the map decides it, whichever algorithm learns on it.")
     lines.append(text)
     f.add("fail_cells", n_fail, "fail cells on the map")
@@ -176,9 +164,9 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
     aql_never = {p: f.add(f"aql_never_updated_{p}", int(row("aql", p)["never_updated"]),
                           f"accelerated seeds (default readings) that never update {p}") for p in paper_pairs}
     text = (f"**Which pairs are never updated: {head}.** The paper says Q-learning never visited "
-            f"{_listing(paper_pairs)}. Over {n_seeds} seeds, Q-learning updates {_listing(always)} in every "
+            f"{listing(paper_pairs)}. Over {n_seeds} seeds, Q-learning updates {listing(always)} in every "
             f"seed ({len(always)} of the paper's {len(paper_pairs)} pairs)"
-            + (f"; it never updates {_listing(others)}" if others else "") + ". The accelerated algorithm "
+            + (f"; it never updates {listing(others)}" if others else "") + ". The accelerated algorithm "
             "(default readings) never updates them in this many seeds: "
             + ", ".join(f"{p} {aql_never[p]}" for p in paper_pairs) + ".")
 
@@ -200,9 +188,9 @@ def fig5_q_values(never: pd.DataFrame, pairs: pd.DataFrame, frames: dict, paper_
         map_text.append(
             f"no fail-free path into a goal avoids {p}"
             + (f" (it is the only move into a goal from a cell an episode can reach: the other cells next to "
-               f"a goal are fail cells, {_listing(beside_fail)}"
+               f"a goal are fail cells, {listing(beside_fail)}"
                + (", the wall just south of the goals" if fail_under_goals else "")
-               + f", or cells no episode can reach, {_listing(beside_unreachable)})" if only else "")
+               + f", or cells no episode can reach, {listing(beside_unreachable)})" if only else "")
             + f", so every training episode that reaches a goal updates it: Q-learning's training reaches a "
             f"goal in {ql_reach}/{n_seeds} seeds, and {n_goal} of those update {p}")
     for p, length in map_forced:
@@ -619,7 +607,7 @@ def fig2_traces(runs: dict, blame: pd.DataFrame, n_checked: int, context: pd.Dat
                      f"into a fail cell, {v['into_wall']} entered a cell of the {len(wall_rows)} walls ("
                      + ", ".join(f"{per_wall[row]} the wall in {row_label(row)}" for row in wall_rows)
                      + f") and {v['into_single']} a single fail cell; "
-                     + ", ".join(f"{_plural(above[row], 'episode')} got above the wall in {row_label(row)}"
+                     + ", ".join(f"{plural(above[row], 'episode')} got above the wall in {row_label(row)}"
                                  for row in wall_rows)
                      + f"; the highest row any episode visited is {highest}")
             if wall_rows and above[wall_rows[-1]] == 0:
@@ -649,7 +637,7 @@ def fig2_traces(runs: dict, blame: pd.DataFrame, n_checked: int, context: pd.Dat
                 span = f.add(f"{key}_episodes_between", max(last_fail - first_goal + 1, 0),
                              f"{name} reading: episodes from the first goal to the last fail")
                 text += (f" No window of this run has the paper's pattern exactly (the closest has "
-                         f"{_plural(best, 'episode')} off): fails and goals mix only between the first goal "
+                         f"{plural(best, 'episode')} off): fails and goals mix only between the first goal "
                          f"episode ({first_goal}) and the last fail episode ({last_fail}), where {mixed} of "
                          f"{span} episodes reach a goal.")
         fails = eps[eps["outcome"] == "fail"]
